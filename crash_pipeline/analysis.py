@@ -26,7 +26,7 @@ from crash_pipeline.core.pulse import (
     fit_polynomial,
     integrate_fit,
 )
-from crash_pipeline.core.record import CrashTest
+from crash_pipeline.core.record import CrashTest, EventWindow
 from crash_pipeline.errors import CrashInputError
 
 G = kin.STANDARD_GRAVITY_MPS2
@@ -44,6 +44,12 @@ class AnalysisConfig:
     event_window_s: float = 0.25
     gaussian_terms: int = 8
     polynomial_degree: int = 9
+    window_before_s: float = 1.0
+    window_after_s: float = 4.0
+
+    def event_window(self) -> EventWindow:
+        """What a long record is cropped to before the analysis (``analysis_window``)."""
+        return EventWindow(self.window_before_s, self.window_after_s)
 
 
 def _config_text(path: Path | None) -> tuple[str, str]:
@@ -77,6 +83,7 @@ def load_config(path: Path | None = None) -> AnalysisConfig:
         raise CrashInputError(source, "expected a mapping")
     cls = doc.get("channel_class", {}) or {}
     fit = doc.get("pulse_fit", {}) or {}
+    win = doc.get("analysis_window", {}) or {}
     try:
         cfg = AnalysisConfig(
             integration_cfc=int(cls.get("integration", 180)),
@@ -86,9 +93,13 @@ def load_config(path: Path | None = None) -> AnalysisConfig:
             event_window_s=float(doc.get("event_window_s", 0.25)),
             gaussian_terms=int(fit.get("gaussian_terms", 8)),
             polynomial_degree=int(fit.get("polynomial_degree", 9)),
+            window_before_s=float(win.get("before_s", 1.0)),
+            window_after_s=float(win.get("after_s", 4.0)),
         )
     except (TypeError, ValueError) as err:
         raise CrashInputError(source, f"bad value ({err})") from None
+    if not (cfg.window_before_s >= 0.0 and cfg.window_after_s >= 0.5):
+        raise CrashInputError(source, "analysis_window needs before_s >= 0 and after_s >= 0.5")
     for key in ("integration_cfc", "total_vehicle_cfc", "component_cfc"):
         if getattr(cfg, key) not in (60, 180, 600, 1000):
             raise CrashInputError(source, f"{key} must be one of 60, 180, 600, 1000")
@@ -281,14 +292,17 @@ def analyze_signals(test: CrashTest, config: AnalysisConfig | None = None, *,
         contact, contact_source = float(test.params.contact_time_s), "parameter contact_time_s"
     else:
         try:
-            contact = kin.detect_contact(ax_raw, rate, threshold_g=config.contact_threshold_g)
+            # detect_contact counts from the first sample it is given: the window's
+            contact = float(test.t_s[0]) + kin.detect_contact(
+                ax_raw, rate, threshold_g=config.contact_threshold_g)
         except ValueError as err:
             raise CrashInputError(test.source, f"cannot detect the contact instant ({err}); "
                                                "give parameter 'contact_time_s'") from None
         contact_source = "detected from the data (kinematics.detect_contact)"
-    if not 0.0 <= contact < test.t_s[-1]:
+    if not test.t_s[0] <= contact < test.t_s[-1]:
+        span = "analysed window" if test.is_cropped else "record"
         raise CrashInputError(test.source, f"contact_time_s = {contact:g} s lies outside the "
-                                           f"record (0 .. {test.t_s[-1]:g} s)")
+                                           f"{span} ({test.t_s[0]:g} .. {test.t_s[-1]:g} s)")
     v0 = test.impact_speed_mps(contact)
     _check_units(test, ax, contact, v0)
     k = kin.integrate_kinematics(test.t_s, ax, v0, contact)
@@ -406,6 +420,8 @@ def report_dict(a: Analysis) -> dict[str, Any]:
         "synthetic": p.extra.get("synthetic"),
         "sample_rate_hz": float(a.test.sample_rate_hz),
         "n_samples": int(a.test.n_samples),
+        "record_n_samples": int(a.test.record_n_samples or a.test.n_samples),
+        "analysis_window_s": [float(a.test.t_s[0]), float(a.test.t_s[-1])],
         "vehicle_mass_kg": float(p.vehicle_mass_kg),
         "impact_angle_deg": float(p.impact_angle_deg),
         "unmeasured_channels": unmeasured,

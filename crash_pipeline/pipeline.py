@@ -30,7 +30,7 @@ import yaml
 
 from crash_pipeline.analysis import analyze_signals, cg_channel_plan, load_config, report_dict
 from crash_pipeline.errors import CrashInputError
-from crash_pipeline.io.bag_reader import default_params_path, read_test
+from crash_pipeline.io.bag_reader import default_params_path, iter_record, read_test
 from crash_pipeline.io.model_params import KelvinParams, read_kelvin_params, write_kelvin_params
 from crash_pipeline.nodes.common import WAIT_ENV
 from crash_pipeline.nodes.isolation import isolated_env, pick_domain_id
@@ -83,6 +83,7 @@ def _node_params(test, analysis, model: KelvinParams, out_stage: Path) -> dict[s
         "integration_cfc": int(cfg.integration_cfc),
         "total_vehicle_cfc": int(cfg.total_vehicle_cfc),
         "event_window_s": float(cfg.event_window_s),
+        "analysis_window_s": [float(test.t_s[0]), float(test.t_s[-1])],
         "impact_angle_deg": float(test.params.impact_angle_deg),
         "sensor1_position_m": [float(v) for v in test.params.sensor1_position_m],
         "sensor2_position_m": [float(v) for v in test.params.sensor2_position_m],
@@ -189,7 +190,7 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
     timings = {} if timings is None else timings
 
     bag = Path(bag)
-    test = read_test(bag, params=params)
+    test = read_test(bag, params=params, window=load_config().event_window())
     run_dir = Path(tempfile.mkdtemp(prefix="crash_pipeline-run-"))
     domain = pick_domain_id()
     run = _Run(test=test, bag=bag, params=Path(params) if params else None,
@@ -284,7 +285,7 @@ def _execute(run: _Run) -> tuple[Path, dict]:
         try:
             node = ReplayNode(test, nodes=list(NODES), batch_size=run.batch_size,
                               window=run.window, rate=run.rate, clock=run.clock,
-                              raw_subscribers=SUBSCRIBERS["raw"])
+                              raw_subscribers=SUBSCRIBERS["raw"], chunks=iter_record(test))
             _drive(node, run.children, run.progress, run.timeout_s, timings, finish_offline)
             summary = json.loads(node.summary.report_json)
             # keep this participant until the nodes are gone: peers that vanish first can

@@ -6,6 +6,7 @@ Axes follow REP-103 (x forward, y left, z up), units are SI.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +19,37 @@ AXIS_INDEX = {a: i for i, a in enumerate(AXES)}
 
 class UnmeasuredChannelError(LookupError):
     """Asked for an axis that the test did not measure (BAGS.md ``accel_axes`` / ``gyro_axes``)."""
+
+
+@dataclass(frozen=True)
+class EventWindow:
+    """The part of a long record the analysis reads: ``before_s`` .. ``after_s`` around the
+    event (the ``contact_time_s`` parameter, else the 10 ms block with the largest mean |a_x|).
+
+    A record no longer than ``before_s + after_s`` is read whole. A crash is over within a few
+    hundred ms, so cropping a minute of data acquisition to the event loses nothing the
+    analysis uses (it also keeps the rest before contact that the noise estimates need), and
+    keeps memory independent of the record's length.
+    """
+
+    before_s: float = 1.0
+    after_s: float = 4.0
+
+    @property
+    def length_s(self) -> float:
+        return float(self.before_s + self.after_s)
+
+    def index_range(self, anchor_s: float, sample_rate_hz: float, n_samples: int
+                    ) -> tuple[int, int]:
+        """First and one-past-last sample index of the window, clipped to the record."""
+        i_anchor = int(round(anchor_s * sample_rate_hz))
+        lo = max(0, i_anchor - int(math.ceil(self.before_s * sample_rate_hz)))
+        hi = min(n_samples, i_anchor + int(math.ceil(self.after_s * sample_rate_hz)) + 1)
+        return lo, hi
+
+    def describe(self) -> str:
+        return (f"event window {self.before_s:g} s before to {self.after_s:g} s after the "
+                "event, config analysis_window")
 
 
 @dataclass(frozen=True)
@@ -40,6 +72,12 @@ class CrashTest:
     speed_t_s: np.ndarray | None = None
     speed_mps: np.ndarray | None = None
     warnings: tuple[str, ...] = field(default=())
+    #: samples in the whole recording, when this holds only its crash event (EventWindow)
+    record_n_samples: int | None = None
+
+    @property
+    def is_cropped(self) -> bool:
+        return self.record_n_samples is not None and self.record_n_samples > self.t_s.size
 
     @property
     def test_id(self) -> str:

@@ -48,6 +48,16 @@ def from_array(values) -> np.ndarray:
     return np.asarray(values, dtype=np.float64)
 
 
+def in_analysis_window(t_s: np.ndarray, span_s, sample_rate_hz: float) -> np.ndarray:
+    """Samples inside the span the offline analysis reads (parameter ``analysis_window_s``).
+
+    A long record streams through the pipeline whole, but the end-of-run summaries use only
+    this span, as ``analyze`` does (EventWindow): memory stays bounded by the window.
+    """
+    half = 0.5 / sample_rate_hz if sample_rate_hz > 0 else 0.0
+    return (t_s >= span_s[0] - half) & (t_s <= span_s[1] + half)
+
+
 class SequenceChecker:
     """Batches on one topic must arrive as 0, 1, 2, ... (RELIABLE + KEEP_ALL: a gap is a fault)."""
 

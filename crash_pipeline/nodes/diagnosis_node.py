@@ -21,6 +21,7 @@ from crash_pipeline.nodes.common import (
     PipelineNode,
     SequenceChecker,
     from_array,
+    in_analysis_window,
     run_node,
     to_array,
 )
@@ -33,6 +34,7 @@ class DiagnosisNode(PipelineNode):
         super().__init__("diagnosis")
         self.contact_s = float(self.param("contact_time_s"))
         self.rate_hz = float(self.param("sample_rate_hz"))
+        self.span_s = list(self.param("analysis_window_s", [-np.inf, np.inf]))
         self.event_window_s = float(self.param("event_window_s", 0.25))
         self.test_id = str(self.param("test_id", "test"))
         self.diagnose = bool(self.param("diagnose", True))
@@ -74,10 +76,13 @@ class DiagnosisNode(PipelineNode):
             self.next_seq += 1
 
     def keep_raw(self, raw: SampleBatch) -> None:
-        # The diagnosis fits the whole record, so it keeps the raw channels (see diagnosis()).
+        # The diagnosis fits the analysed span (the whole record unless it is long), so it
+        # keeps those raw channels (see diagnosis()).
         self.raw_names = list(raw.channels)
-        self.raw_t.append(from_array(raw.t_s).copy())
-        self.raw_data.append(from_array(raw.data).reshape(-1, len(self.raw_names)).copy())
+        t = from_array(raw.t_s)
+        keep = in_analysis_window(t, self.span_s, self.rate_hz)
+        self.raw_t.append(t[keep].copy())
+        self.raw_data.append(from_array(raw.data).reshape(-1, len(self.raw_names))[keep].copy())
 
     def step(self, k: Kinematics, m: ModelState) -> None:
         t = from_array(k.t_s)

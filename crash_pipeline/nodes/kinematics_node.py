@@ -22,6 +22,7 @@ from crash_pipeline.nodes.common import (
     PipelineNode,
     SequenceChecker,
     from_array,
+    in_analysis_window,
     run_node,
     to_array,
 )
@@ -36,6 +37,8 @@ class KinematicsNode(PipelineNode):
         self.cfc_cmp = int(self.param("total_vehicle_cfc", 60))
         self.event_window_s = float(self.param("event_window_s", 0.25))
         self.sources = list(self.param("cg_channels", ["accel1_x_mps2"]))
+        self.rate_hz = float(self.param("sample_rate_hz", 0.0))
+        self.span_s = list(self.param("analysis_window_s", [-np.inf, np.inf]))
         self.running = RunningKinematics(self.v0, self.contact_s)
         self.seq = SequenceChecker("filtered")
         self.t_all: list[np.ndarray] = []
@@ -60,9 +63,10 @@ class KinematicsNode(PipelineNode):
         a = self._cg(data, names, self.cfc_int) if t.size else np.empty(0)
         a60 = self._cg(data, names, self.cfc_cmp) if t.size else np.empty(0)
         vel, crush = self.running.push(t, a)
-        self.t_all.append(t)
-        self.a_all.append(a)
-        self.a60_all.append(a60)
+        keep = in_analysis_window(t, self.span_s, self.rate_hz)  # the summary's span only
+        self.t_all.append(t[keep])
+        self.a_all.append(a[keep])
+        self.a60_all.append(a60[keep])
         out = Kinematics(header=msg.header, seq=msg.seq, first_index=msg.first_index,
                          final=msg.final)
         out.t_s, out.accel_mps2, out.accel_cfc60_mps2 = to_array(t), to_array(a), to_array(a60)

@@ -9,30 +9,39 @@ publishes ``/clock`` with each batch's stamp.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 from crash_pipeline_msgs.msg import Ack, SampleBatch, Summary
 from rclpy.node import Node
 
-from crash_pipeline.core.record import CrashTest
+from crash_pipeline.core.record import AXIS_INDEX, CrashTest
 from crash_pipeline.nodes.common import READY, to_array
 from crash_pipeline.nodes.qos import LOSSLESS
 
 
-def raw_channels(test: CrashTest) -> tuple[list[str], np.ndarray]:
-    """Names and (N, channels) samples of every measured channel (never an unmeasured one)."""
-    names, cols = [], []
+def raw_channel_names(test: CrashTest) -> list[str]:
+    """The replayed channels: every measured one (never an unmeasured axis)."""
+    names = []
     for axis in test.accel_axes:
         names.append(f"accel1_{axis}_mps2")
-        cols.append(test.accel(axis, 1))
         if test.accel2_mps2 is not None:
             names.append(f"accel2_{axis}_mps2")
-            cols.append(test.accel(axis, 2))
-    for axis in test.gyro_axes:
-        names.append(f"gyro_{axis}_radps")
-        cols.append(test.gyro(axis))
-    return names, np.column_stack(cols)
+    names += [f"gyro_{axis}_radps" for axis in test.gyro_axes]
+    return names
+
+
+def _columns(names: list[str], acc1: np.ndarray, acc2: np.ndarray | None,
+             gyro: np.ndarray) -> np.ndarray:
+    arrays = {"accel1": acc1, "accel2": acc2, "gyro": gyro}
+    return np.column_stack([arrays[n.split("_")[0]][:, AXIS_INDEX[n.split("_")[1]]]
+                            for n in names])
+
+
+def raw_channels(test: CrashTest) -> tuple[list[str], np.ndarray]:
+    """Names and (N, channels) samples of every measured channel of ``test``."""
+    names = raw_channel_names(test)
+    return names, _columns(names, test.accel1_mps2, test.accel2_mps2, test.gyro_radps)
 
 
 class ReplayNode(Node):
@@ -40,15 +49,23 @@ class ReplayNode(Node):
 
     def __init__(self, test: CrashTest, *, nodes: list[str], batch_size: int = 500,
                  window: int = 8, rate: float = 0.0, clock: bool = False,
-                 namespace: str | None = None, raw_subscribers: int = 1) -> None:
+                 namespace: str | None = None, raw_subscribers: int = 1,
+                 chunks: Iterator | None = None) -> None:
+        """``chunks``: the whole record as ``(t_s, accel1, accel2, gyro)`` chunks (default:
+        ``test``'s arrays); a long record streams from its bag (``bag_reader.iter_record``)."""
         super().__init__("replay", namespace=namespace)
         self.test = test
-        self.names, self.samples = raw_channels(test)
+        self.names = raw_channel_names(test)
+        self.n_samples = int(test.record_n_samples or test.n_samples)
+        self._chunks = chunks if chunks is not None else iter(
+            [(test.t_s, test.accel1_mps2, test.accel2_mps2, test.gyro_radps)])
+        self._buf_t = np.empty(0)
+        self._buf = np.empty((0, len(self.names)))
         self.batch_size = int(batch_size)
         self.window = int(window)
         self.raw_subscribers = int(raw_subscribers)
         self.rate = float(rate)
-        self.n_batches = -(-test.n_samples // self.batch_size)
+        self.n_batches = -(-self.n_samples // self.batch_size)
         self.next_seq = 0
         self.expected_nodes = list(nodes)
         self.ready_nodes: set[str] = set()
@@ -97,8 +114,8 @@ class ReplayNode(Node):
         if self.finished_sending or self.next_seq - self.recorded() >= self.window:
             return False
         i0 = self.next_seq * self.batch_size
-        i1 = min(i0 + self.batch_size, self.test.n_samples)
-        t = self.test.t_s[i0:i1]
+        i1 = min(i0 + self.batch_size, self.n_samples)
+        t, rows = self._peek(i1 - i0)
         if self.rate > 0.0:
             if self._t_start is None:
                 self._t_start = time.monotonic()
@@ -112,8 +129,9 @@ class ReplayNode(Node):
         msg.header.frame_id = "base_link"
         msg.channels = self.names
         msg.t_s = to_array(t)
-        msg.data = to_array(self.samples[i0:i1].reshape(-1))
+        msg.data = to_array(rows.reshape(-1))
         self.pub.publish(msg)
+        self._buf_t, self._buf = self._buf_t[t.size:], self._buf[t.size:]
         if self.clock_pub is not None:
             clock = self._clock_type()
             clock.clock = msg.header.stamp
@@ -121,8 +139,20 @@ class ReplayNode(Node):
         self.next_seq += 1
         return True
 
+    def _peek(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The next ``n`` samples (times, rows), pulling chunks from the source as needed."""
+        while self._buf_t.size < n:
+            try:
+                t, a1, a2, g = next(self._chunks)
+            except StopIteration:
+                raise RuntimeError(f"the record ended after {self._buf_t.size} of the "
+                                   f"{n} samples still to replay") from None
+            self._buf_t = np.concatenate([self._buf_t, t])
+            self._buf = np.concatenate([self._buf, _columns(self.names, a1, a2, g)])
+        return self._buf_t[:n], self._buf[:n]
+
     def progress(self, write: Callable[[str], None]) -> None:
         done = min(self.recorded(), self.n_batches)
         write(f"replay: {100 * done / self.n_batches:5.1f} % "
-              f"({min(done * self.batch_size, self.test.n_samples)}/{self.test.n_samples} "
+              f"({min(done * self.batch_size, self.n_samples)}/{self.n_samples} "
               "samples through the pipeline)")

@@ -22,8 +22,9 @@ def analyze_bag(bag: str | Path, *, params: str | Path | None = None,
                 out: str | Path | None = None, config: str | Path | None = None,
                 plots: bool = True, diagnose: bool = True) -> tuple[Path, dict[str, Any]]:
     """Run the offline analysis of one bag; returns the output folder and the report."""
-    test = read_test(bag, params=params)
-    analysis = analyze_signals(test, load_config(Path(config) if config else None))
+    cfg = load_config(Path(config) if config else None)
+    test = read_test(bag, params=params, window=cfg.event_window())
+    analysis = analyze_signals(test, cfg)
     report = report_dict(analysis)
     models = fit_models(analysis)
     report["models"] = models_report(models)

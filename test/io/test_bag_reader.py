@@ -150,8 +150,8 @@ def test_project_writer_round_trip(tmp_path, storage):
 def test_fast_and_general_decoders_agree(good_bag):
     from crash_pipeline.io import bag_reader as br
 
-    topics, _ = br._load_topics(good_bag)
-    raws = topics[br.IMU1].raw
+    raws = [data for kind, topic, data in br._iter_raw(good_bag, {})
+            if kind == "message" and topic == br.IMU1]
     fast = br._decode_imu_fast(raws)
     slow = br._decode_imu_typestore(good_bag, br.IMU1, raws)
     assert fast is not None

@@ -226,3 +226,27 @@ def test_replay_equals_analyze_on_the_real_nhtsa_test(tmp_path):
     an, rn = dict(numbers(a)), dict(numbers(r))
     assert set(an) <= set(rn)
     assert max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an) <= 1e-9
+
+
+def test_long_record_replays_whole_and_equals_analyze(tmp_path):
+    """8 s record, crash at 3 s: every sample streams through the nodes (from the bag, chunk
+    by chunk), the summaries use the event window like analyze, and the numbers agree."""
+    from crash_pipeline.bench import scenarios
+    from crash_pipeline.bench.export import write_synthetic
+
+    sc = scenarios.pole_35kmh()
+    sc.n_samples, sc.contact_time_s = 80_000, 3.0
+    bag = write_synthetic(sc, tmp_path / "long")
+    a_dir, _ = analyze_bag(bag, out=tmp_path / "analyze", plots=False)
+    r_dir, _ = run_replay(bag, out=tmp_path / "replay", plots=False)
+    a = json.loads((a_dir / "report.json").read_text())
+    r = json.loads((r_dir / "report.json").read_text())
+    assert r["record_n_samples"] == 80_000 and r["n_samples"] == 50_001
+    assert r["analysis_window_s"] == pytest.approx([2.0, 7.0])
+    an, rn = dict(numbers(a)), dict(numbers(r))
+    worst = max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an)
+    assert worst <= 1e-9, worst
+    batches = read_results(r_dir)["/crash_pipeline/kinematics"]
+    assert [m.seq for m in batches] == list(range(len(batches)))
+    assert sum(len(m.t_s) for m in batches) == 80_000
+    assert math.isclose(r["kinematics"]["max_crush_m"], 0.4996, abs_tol=2e-3)
