@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import subprocess
 import sys
 import tempfile
@@ -20,14 +19,45 @@ ROOT = Path(__file__).resolve().parents[1]
 EXE = Path(sys.executable).with_name("crash-pipeline")
 
 
-def _peak_rss_mb(cmd: list[str]) -> tuple[float, float, int]:
-    """Wall time, the largest peak RSS among the replay and its node processes, exit code."""
+def _proc_table() -> dict[int, tuple[int, str, float]]:
+    """pid -> (parent pid, label, peak RSS MB so far) for every readable process."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            status = (entry / "status").read_text()
+            argv = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+        if "VmHWM" not in fields:
+            continue
+        words = [w.decode(errors="replace") for w in argv if w]
+        label = next((w.rsplit(".", 1)[-1] for w in words if "crash_pipeline.nodes." in w),
+                     " ".join(Path(w).name for w in words[1:3]))
+        table[int(entry.name)] = (int(fields["PPid"]), label,
+                                  int(fields["VmHWM"].split()[0]) / 1024)
+    return table
+
+
+def _peak_rss_mb(cmd: list[str]) -> tuple[float, dict[str, float], int]:
+    """Wall time, peak RSS (VmHWM, sampled every 50 ms) of the command and of each process it
+    starts, by name, and the exit code."""
     t0 = time.perf_counter()
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    # ru_maxrss of children is the largest single descendant (kB on Linux)
-    return time.perf_counter() - t0, max(after, before) / 1024, proc.returncode
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    peaks: dict[str, float] = {}
+    while proc.poll() is None:
+        table = _proc_table()
+        family = {proc.pid}
+        for _ in range(3):  # children and grandchildren
+            family |= {pid for pid, (ppid, _, _) in table.items() if ppid in family}
+        for pid in family & set(table):
+            _, label, mb = table[pid]
+            label = "command" if pid == proc.pid else label
+            peaks[label] = max(peaks.get(label, 0.0), mb)
+        time.sleep(0.05)
+    return time.perf_counter() - t0, peaks, proc.returncode
 
 
 def main() -> int:
@@ -66,17 +96,26 @@ def main() -> int:
         print(f"{args.runs} replays in {time.perf_counter() - t0:.1f} s, lost samples: "
               f"{lost_total}")
 
-        for label, seconds in (("3.3 s", None), (f"{args.long_s:g} s", args.long_s)):
+        print("peak RSS (MB) by process, for records of increasing length (a record longer "
+              "than the 5 s analysis window is cropped to the event; the replay streams it "
+              "whole from the bag):")
+        lengths = [("3.3 s", None)] + [(f"{s:g} s", s) for s in (20.0, args.long_s)]
+        for label, seconds in lengths:
             if seconds is None:
                 target = bag
             else:
                 sc = scenarios.pole_35kmh()
                 sc.n_samples = int(seconds * 10_000)
-                target = write_synthetic(sc, Path(tmp) / "long")
-            wall, rss, rc = _peak_rss_mb([str(EXE), "replay", str(target), "--out",
-                                          str(Path(tmp) / f"mem{label}"), "--no-plots"])
-            print(f"record {label:>6}: replay {wall:6.1f} s, exit {rc}, peak RSS of the "
-                  f"largest process {rss:7.1f} MB")
+                target = write_synthetic(sc, Path(tmp) / f"long{seconds:g}", overwrite=True)
+            for command in ("analyze", "replay"):
+                wall, peaks, rc = _peak_rss_mb([str(EXE), command, str(target), "--out",
+                                                str(Path(tmp) / f"mem{label}{command}"),
+                                                "--no-plots"])
+                nodes = ", ".join(f"{k} {v:.0f}" for k, v in sorted(peaks.items())
+                                  if k != "command")
+                print(f"record {label:>6}: {command:7s} {wall:5.1f} s, exit {rc}, command "
+                      f"{peaks.get('command', float('nan')):6.1f}" +
+                      (f"; nodes: {nodes}" if nodes else ""))
     return 0
 
 

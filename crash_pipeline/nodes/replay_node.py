@@ -16,6 +16,7 @@ from crash_pipeline_msgs.msg import Ack, SampleBatch, Summary
 from rclpy.node import Node
 
 from crash_pipeline.core.record import AXIS_INDEX, CrashTest
+from crash_pipeline.errors import CrashInputError
 from crash_pipeline.nodes.common import READY, to_array
 from crash_pipeline.nodes.qos import LOSSLESS
 
@@ -145,8 +146,9 @@ class ReplayNode(Node):
             try:
                 t, a1, a2, g = next(self._chunks)
             except StopIteration:
-                raise RuntimeError(f"the record ended after {self._buf_t.size} of the "
-                                   f"{n} samples still to replay") from None
+                raise CrashInputError(self.test.source, f"the bag changed while it was "
+                                      f"replayed: it ended {n - self._buf_t.size} samples "
+                                      "early") from None
             self._buf_t = np.concatenate([self._buf_t, t])
             self._buf = np.concatenate([self._buf, _columns(self.names, a1, a2, g)])
         return self._buf_t[:n], self._buf[:n]

@@ -323,18 +323,28 @@ def test_bad_case_list_is_complete(bad_cases):
 
 
 @pytest.mark.parametrize("name", BAD_NAMES)
-def test_bad_input_one_line_exit_2(name, bad_cases, capsys):
+def test_bad_input_read_test_raises_the_one_error(name, bad_cases):
     argv, fragment = bad_cases[name]
     with pytest.raises(CrashInputError) as err:
         read_test(argv[0], params=argv[2] if len(argv) > 2 else None)
     assert fragment in str(err.value)
+
+
+@pytest.mark.parametrize("command", ["info", "analyze", "diagnose", "replay"])
+@pytest.mark.parametrize("name", BAD_NAMES)
+def test_bad_input_one_line_exit_2(name, command, bad_cases, capsys, tmp_path):
+    """Every command: exit 2, one line naming what and where, no traceback, no output."""
+    argv, fragment = bad_cases[name]
+    out = tmp_path / "out"
+    extra = [] if command == "info" else ["--out", str(out)]
     capsys.readouterr()
-    assert main(["info", *argv]) == 2
+    assert main([command, *argv, *extra]) == 2
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
     assert lines[0].startswith("crash-pipeline: error: ") and fragment in lines[0]
     assert "Traceback" not in captured.err and captured.out == ""
+    assert not out.exists() or not any(out.iterdir())  # nothing that looks like a result
 
 
 def test_console_script_exit_status_and_no_traceback(bad_cases):
