@@ -169,10 +169,11 @@ def cg_acceleration(test: CrashTest, cfc: int) -> tuple[np.ndarray, np.ndarray |
     return filt["x"], filt.get("y"), source
 
 
-def cg_channel_plan(test: CrashTest) -> tuple[list[str], bool]:
-    """Which x channels :func:`cg_acceleration` averages, and whether it lever-arm corrects.
+def cg_channel_plan(test: CrashTest) -> tuple[list[str], list[float] | None]:
+    """Which x channels :func:`cg_acceleration` averages, and the lever arm r (m) it corrects
+    for with the yaw rate (None when it does not correct).
 
-    The node pipeline's kinematics node forms the same CG signal from these names.
+    The node pipeline's kinematics node forms the same CG signal from these.
     """
     r1 = np.asarray(test.params.sensor1_position_m)
     r2 = np.asarray(test.params.sensor2_position_m)
@@ -182,7 +183,8 @@ def cg_channel_plan(test: CrashTest) -> tuple[list[str], bool]:
     else:
         r = r1
         names = ["accel1_x_mps2"]
-    return names, bool(np.any(r[:2] != 0.0) and "z" in test.gyro_axes)
+    lever = bool(np.any(r[:2] != 0.0) and "z" in test.gyro_axes)
+    return names, [float(v) for v in r] if lever else None
 
 
 def raw_longitudinal_accel(test: CrashTest) -> np.ndarray:

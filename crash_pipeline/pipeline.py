@@ -29,7 +29,6 @@ from typing import Any
 import yaml
 
 from crash_pipeline.analysis import analyze_signals, cg_channel_plan, load_config, report_dict
-from crash_pipeline.errors import CrashInputError
 from crash_pipeline.io.bag_reader import default_params_path, iter_record, read_test
 from crash_pipeline.io.model_params import KelvinParams, read_kelvin_params, write_kelvin_params
 from crash_pipeline.nodes.common import WAIT_ENV
@@ -69,10 +68,6 @@ def _given_model(bag: Path, params: Path | None) -> KelvinParams | None:
 
 def _node_params(test, analysis, model: KelvinParams, out_stage: Path) -> dict[str, Any]:
     cg, lever = cg_channel_plan(test)
-    if lever:
-        raise CrashInputError(test.source, "accelerometers off the CG need the lever-arm "
-                              "correction, which the kinematics node does not do yet; use "
-                              "'crash-pipeline analyze'")
     cfg = analysis.config
     return {
         "test_id": test.test_id,
@@ -88,6 +83,7 @@ def _node_params(test, analysis, model: KelvinParams, out_stage: Path) -> dict[s
         "sensor1_position_m": [float(v) for v in test.params.sensor1_position_m],
         "sensor2_position_m": [float(v) for v in test.params.sensor2_position_m],
         "cg_channels": cg,
+        "cg_lever_arm_m": lever or [0.0, 0.0, 0.0],
         "kelvin": {"k_n_per_m": model.k_n_per_m, "c_ns_per_m": model.c_ns_per_m,
                    "mass_kg": model.mass_kg},
         "output_dir": str(out_stage),

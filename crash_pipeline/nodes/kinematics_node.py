@@ -1,6 +1,9 @@
 """Kinematics node: filtered batches in, CG acceleration, velocity and dynamic crush out.
 
-Per batch it integrates from contact sample by sample (``core.streaming.RunningKinematics``);
+Per batch it forms the CG acceleration like ``analysis.cg_acceleration`` (mean of the
+accelerometers, or accelerometer 1 corrected for its lever arm with the yaw rate, parameter
+``cg_lever_arm_m``) and integrates from contact sample by sample
+(``core.streaming.RunningKinematics``);
 on the final batch it computes the summary (maximum crush and its time, rebound, ...) with the
 same core function ``analyze`` uses, ``core.kinematics.integrate_kinematics``, on the streamed
 acceleration, and sends it as JSON with that batch. The contact instant and the impact speed
@@ -39,11 +42,17 @@ class KinematicsNode(PipelineNode):
         self.sources = list(self.param("cg_channels", ["accel1_x_mps2"]))
         self.rate_hz = float(self.param("sample_rate_hz", 0.0))
         self.span_s = list(self.param("analysis_window_s", [-np.inf, np.inf]))
+        r = [float(v) for v in self.param("cg_lever_arm_m", [0.0, 0.0, 0.0])]
+        self.lever_m = r if any(r[:2]) else None
         self.running = RunningKinematics(self.v0, self.contact_s)
         self.seq = SequenceChecker("filtered")
         self.t_all: list[np.ndarray] = []
         self.a_all: list[np.ndarray] = []
         self.a60_all: list[np.ndarray] = []
+        # with a lever arm, d(omega)/dt at a batch's last sample needs the next batch's first
+        # sample, so each batch is held until the next one arrives
+        self._held: tuple | None = None
+        self._before: tuple[float, dict[int, float]] | None = None  # last sample sent: t, omega
         self.pub = self.output(Kinematics, "kinematics")
         self.subscribe(SampleBatch, "filtered", self.on_batch)
 
@@ -53,6 +62,27 @@ class KinematicsNode(PipelineNode):
         cols = [data[:, names.index(f"cfc{cfc}/{src}")] for src in self.sources]
         return cols[0] if len(cols) == 1 else 0.5 * (cols[0] + cols[1])
 
+    def _yaw(self, data: np.ndarray, names: list[str], cfc: int) -> np.ndarray:
+        return data[:, names.index(f"cfc{cfc}/gyro_z_radps")]
+
+    def _lever_corrected(self, a: np.ndarray, t: np.ndarray, w: np.ndarray, cfc: int,
+                         after: tuple[float, dict[int, float]] | None) -> np.ndarray:
+        """a_cg = a_s - (alpha x r + omega x (omega x r))_x, as analysis.cg_acceleration.
+
+        np.gradient over the batch with one neighbour on each side (where the record has one)
+        gives each sample the very same difference formula as over the whole record.
+        """
+        tt, ww = t, w
+        lo = hi = 0
+        if self._before is not None:
+            tt, ww, lo = np.concatenate([[self._before[0]], tt]), \
+                np.concatenate([[self._before[1][cfc]], ww]), 1
+        if after is not None:
+            tt, ww, hi = np.concatenate([tt, [after[0]]]), np.concatenate([ww, [after[1][cfc]]]), 1
+        w_dot = np.gradient(ww, tt)[lo:ww.size - hi]
+        r = self.lever_m
+        return a - (-w_dot * r[1] - w * w * r[0])
+
     def on_batch(self, msg: SampleBatch) -> None:
         if (gap := self.seq.check(msg.seq)) is not None:
             self.fail(gap)
@@ -60,8 +90,26 @@ class KinematicsNode(PipelineNode):
         names = list(msg.channels)
         t = from_array(msg.t_s).copy()
         data = from_array(msg.data).reshape(t.size, len(names)) if t.size else np.empty((0, 0))
+        if self.lever_m is None or not t.size:
+            self.process(msg, t, data, names, None)
+            return
+        if self._held is not None:
+            first = (float(t[0]), {c: float(self._yaw(data, names, c)[0])
+                                   for c in (self.cfc_int, self.cfc_cmp)})
+            self.process(*self._held, after=first)
+        self._held = (msg, t, data, names)
+        if msg.final:
+            self.process(*self._held, after=None)
+
+    def process(self, msg: SampleBatch, t: np.ndarray, data: np.ndarray, names: list[str],
+                after: tuple[float, dict[int, float]] | None) -> None:
         a = self._cg(data, names, self.cfc_int) if t.size else np.empty(0)
         a60 = self._cg(data, names, self.cfc_cmp) if t.size else np.empty(0)
+        if self.lever_m is not None and t.size:
+            w = {c: self._yaw(data, names, c) for c in (self.cfc_int, self.cfc_cmp)}
+            a = self._lever_corrected(a, t, w[self.cfc_int], self.cfc_int, after)
+            a60 = self._lever_corrected(a60, t, w[self.cfc_cmp], self.cfc_cmp, after)
+            self._before = (float(t[-1]), {c: float(w[c][-1]) for c in w})
         vel, crush = self.running.push(t, a)
         keep = in_analysis_window(t, self.span_s, self.rate_hz)  # the summary's span only
         self.t_all.append(t[keep])

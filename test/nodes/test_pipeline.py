@@ -250,3 +250,23 @@ def test_long_record_replays_whole_and_equals_analyze(tmp_path):
     assert [m.seq for m in batches] == list(range(len(batches)))
     assert sum(len(m.t_s) for m in batches) == 80_000
     assert math.isclose(r["kinematics"]["max_crush_m"], 0.4996, abs_tol=2e-3)
+
+
+def test_replay_corrects_a_lever_arm_like_analyze(tmp_path):
+    """One accelerometer off the CG in a yawing test: the kinematics node removes
+    alpha x r + omega x (omega x r) with the streamed yaw rate, to the same numbers."""
+    from crash_pipeline.bench import scenarios
+    from crash_pipeline.bench.export import write_synthetic
+
+    sc = scenarios.oblique_104kmh_20deg()
+    sc.sensor1_position_m, sc.sensor2_position_m = (0.4, 0.2, 0.0), (-0.3, 0.1, 0.0)
+    bag = write_synthetic(sc, tmp_path / "lever")
+    a_dir, _ = analyze_bag(bag, out=tmp_path / "analyze", plots=False)
+    r_dir, _ = run_replay(bag, out=tmp_path / "replay", plots=False, batch_size=700)
+    a = json.loads((a_dir / "report.json").read_text())
+    r = json.loads((r_dir / "report.json").read_text())
+    assert "lever arm r = [0.4, 0.2, 0.0] m corrected" in a["kinematics"]["accel_source"]
+    an, rn = dict(numbers(a)), dict(numbers(r))
+    worst = max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an)
+    assert worst <= 1e-9, worst
+    assert "kinematics.max_crush_m" in r["pipeline"]["computed_by_nodes"]
