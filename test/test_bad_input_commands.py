@@ -58,7 +58,7 @@ def test_analyze_and_diagnose_refuse(case, command, bad_bags, tmp_path, capsys):
     assert not (out / "report.json").exists()
 
 
-@pytest.mark.parametrize("case", ["g units", "missing path"])
+@pytest.mark.parametrize("case", ["g units", "rate too low", "missing path"])
 def test_replay_refuses_and_leaves_nothing(case, bad_bags, tmp_path):
     bag, fragment = bad_bags[case]
     out = tmp_path / "out"

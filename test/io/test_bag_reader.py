@@ -223,6 +223,13 @@ def _bad_cases(tmp: Path) -> list[tuple[str, list[str], str]]:
     f.write_bytes(f.read_bytes()[:1000])
     case("truncated sqlite3", sq, "corrupt or unreadable bag")
 
+    sq3 = plain_rosbags_bag(tmp / "sq3", storage=StoragePlugin.SQLITE3)
+    f = next(sq3.glob("*.db3"))
+    data = bytearray(f.read_bytes())
+    data[100:len(data) - 100] = bytes(b ^ 0x5A for b in data[100:len(data) - 100])
+    f.write_bytes(bytes(data))
+    case("corrupt sqlite3", sq3, "corrupt or unreadable bag")
+
     sq2 = plain_rosbags_bag(tmp / "sq2", storage=StoragePlugin.SQLITE3)
     with sqlite3.connect(next(sq2.glob("*.db3"))) as db:
         db.execute("DROP TABLE messages")
@@ -310,7 +317,7 @@ def bad_cases(tmp_path_factory):
 BAD_NAMES = [
     "missing path", "no metadata.yaml", "not a bag", "corrupt mcap", "truncated mcap",
     "empty bag",
-    "truncated sqlite3", "sqlite3 without messages table", "missing topic", "wrong type",
+    "truncated sqlite3", "corrupt sqlite3", "sqlite3 without messages table", "missing topic", "wrong type",
     "missing mass", "missing speed", "malformed yaml", "mass wrong type", "negative mass",
     "impossible speed", "bad axes", "no ros__parameters", "params file missing",
     "no params at all", "nan sample", "inf gyro", "non-increasing stamps", "duplicate stamps",
