@@ -18,7 +18,6 @@ References
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
@@ -36,8 +35,6 @@ __all__ = [
     "integrate_from",
     "integrate_kinematics",
     "yaw_angle",
-    "kelvin_response",
-    "kelvin_closed_form",
     "kinematics_summary",
 ]
 
@@ -479,112 +476,6 @@ def yaw_angle(
     """
     r = _as_1d_finite("yaw_rate_radps", yaw_rate_radps)
     return integrate_from(np.asarray(t_s, dtype=np.float64), r, float(contact_time_s))
-
-
-def kelvin_response(
-    t_s: ArrayLike, k_n_per_m: float, c_ns_per_m: float, mass_kg: float, v0_mps: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Free response of the Kelvin model m·x'' + c·x' + k·x = 0, x(0) = 0, x'(0) = v0.
-
-    ``t_s`` is time from contact; for t < 0 the result is x = 0, v = v0, a = 0. Returns
-    ``(crush_m, velocity_mps, accel_mps2)`` with x the crush (forward displacement) and
-    a = -(c·v + k·x)/m the body-x acceleration. Underdamped (ζ < 1):
-    ``x = v0/ω_d · e^{-ζωt} sin(ω_d t)``, ``v = v0 e^{-ζωt} (cos ω_d t - ζω/ω_d sin ω_d t)``;
-    critically damped: ``x = v0 t e^{-ωt}``; overdamped with roots s1,2 = -ω(ζ ∓ √(ζ²-1)):
-    ``x = v0 (e^{s1 t} - e^{s2 t})/(s1 - s2)``.
-    """
-    t = np.asarray(t_s, dtype=np.float64)
-    m, k, c, v0 = float(mass_kg), float(k_n_per_m), float(c_ns_per_m), float(v0_mps)
-    if not (m > 0.0 and k > 0.0 and c >= 0.0):
-        raise ValueError("kelvin_response: need mass_kg > 0, k_n_per_m > 0, c_ns_per_m >= 0")
-    w = math.sqrt(k / m)
-    z = c / (2.0 * m * w)
-    tt = np.maximum(t, 0.0)
-    if z < 1.0:
-        wd = w * math.sqrt(1.0 - z * z)
-        e = np.exp(-z * w * tt)
-        s, co = np.sin(wd * tt), np.cos(wd * tt)
-        x = v0 / wd * e * s
-        v = v0 * e * (co - z * w / wd * s)
-    elif z == 1.0:
-        e = np.exp(-w * tt)
-        x = v0 * tt * e
-        v = v0 * e * (1.0 - w * tt)
-    else:
-        root = math.sqrt(z * z - 1.0)
-        s1, s2 = -w * (z - root), -w * (z + root)
-        e1, e2 = np.exp(s1 * tt), np.exp(s2 * tt)
-        x = v0 * (e1 - e2) / (s1 - s2)
-        v = v0 * (s1 * e1 - s2 * e2) / (s1 - s2)
-    a = -(c * v + k * x) / m
-    before = t < 0.0
-    x = np.where(before, 0.0, x)
-    v = np.where(before, v0, v)
-    a = np.where(before, 0.0, a)
-    return x, v, a
-
-
-def kelvin_closed_form(
-    k_n_per_m: float, c_ns_per_m: float, mass_kg: float, v0_mps: float
-) -> dict[str, Any]:
-    """Closed-form characteristics of the Kelvin (spring ∥ damper) barrier model.
-
-    m·x'' + c·x' + k·x = 0, x(0) = 0, x'(0) = v0 (DOMAIN_FACTS.md; Huang 2002 ch. 3):
-
-    - ω = √(k/m), ζ = c/(2mω), ω_d = ω√(1-ζ²);
-    - time of maximum crush t_m = arccos(ζ)/ω_d (where v = 0);
-    - maximum crush C_m = (v0/ω)·exp(-ζ·arccos ζ/√(1-ζ²));
-    - restitution e = exp(-πζ/√(1-ζ²)), the velocity ratio at the end of the half cycle
-      t = π/ω_d (crush back to zero).
-
-    ζ = 1: t_m = 1/ω, C_m = v0/(ω·e) (the limit of the formulas above); ζ > 1:
-    t_m = ln(s2/s1)/(s1 - s2) with s1,2 = -ω(ζ ∓ √(ζ²-1)); for ζ >= 1 the crush never returns
-    to zero, so ω_d and the half-cycle time are NaN and the restitution is 0.
-
-    Returns a dict with floats ``omega_radps, zeta, omega_d_radps, t_max_crush_s,
-    max_crush_m, restitution, t_half_cycle_s`` and callables ``crush_m(t)``,
-    ``velocity_mps(t)``, ``accel_mps2(t)`` (t in s from contact, see :func:`kelvin_response`).
-    """
-    m, k, c, v0 = float(mass_kg), float(k_n_per_m), float(c_ns_per_m), float(v0_mps)
-    if not all(math.isfinite(x) for x in (m, k, c, v0)):
-        raise ValueError("kelvin_closed_form: non-finite parameter")
-    if not (m > 0.0 and k > 0.0 and c >= 0.0):
-        raise ValueError("kelvin_closed_form: need mass_kg > 0, k_n_per_m > 0, c_ns_per_m >= 0")
-    w = math.sqrt(k / m)
-    z = c / (2.0 * m * w)
-    if z < 1.0:
-        sq = math.sqrt(1.0 - z * z)
-        wd = w * sq
-        t_m = math.acos(z) / wd
-        c_m = v0 / w * math.exp(-z * math.acos(z) / sq)
-        e = math.exp(-math.pi * z / sq)
-        t_half = math.pi / wd
-    elif z == 1.0:
-        wd, t_half, e = math.nan, math.nan, 0.0
-        t_m = 1.0 / w
-        c_m = v0 / (w * math.e)
-    else:
-        root = math.sqrt(z * z - 1.0)
-        s1, s2 = -w * (z - root), -w * (z + root)
-        wd, t_half, e = math.nan, math.nan, 0.0
-        t_m = math.log(s2 / s1) / (s1 - s2)
-        c_m = v0 * (math.exp(s1 * t_m) - math.exp(s2 * t_m)) / (s1 - s2)
-
-    def _component(i: int) -> Callable[[ArrayLike], NDArray[np.float64]]:
-        return lambda t: kelvin_response(t, k, c, m, v0)[i]
-
-    return {
-        "omega_radps": w,
-        "zeta": z,
-        "omega_d_radps": wd,
-        "t_max_crush_s": t_m,
-        "max_crush_m": c_m,
-        "restitution": e,
-        "t_half_cycle_s": t_half,
-        "crush_m": _component(0),
-        "velocity_mps": _component(1),
-        "accel_mps2": _component(2),
-    }
 
 
 def _finite_or_none(x: float) -> float | None:

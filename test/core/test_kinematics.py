@@ -14,10 +14,31 @@ from crash_pipeline.core.kinematics import (
     detect_contact,
     integrate_from,
     integrate_kinematics,
-    kelvin_closed_form,
-    kelvin_response,
     yaw_angle,
 )
+from crash_pipeline.core.models import kelvin_characteristics
+from crash_pipeline.core.models import kelvin_closed_form as model_closed_form
+
+
+def kelvin_response(t, k, c, m, v0):
+    """Spring kept attached (no separation), x = 0 and v = v0 before contact (t < 0)."""
+    t = np.asarray(t, dtype=float)
+    x, v, a = np.zeros_like(t), np.full_like(t, v0), np.zeros_like(t)
+    after = t >= 0.0
+    r = model_closed_form(t[after], k, c, m, v0, unilateral=False)
+    x[after], v[after], a[after] = r.crush_m, r.velocity_mps, r.accel_mps2
+    return x, v, a
+
+
+def kelvin_closed_form(k, c, m, v0):
+    """The characteristics these tests use, from core.models (one closed form in the code)."""
+    ch = kelvin_characteristics(k, c, m, v0)
+    wd = ch.omega_d_rad_s if ch.damping_ratio < 1.0 else math.nan
+    return {"omega_radps": ch.omega_n_rad_s, "zeta": ch.damping_ratio, "omega_d_radps": wd,
+            "t_max_crush_s": ch.t_max_crush_s, "max_crush_m": ch.max_crush_m,
+            "restitution": ch.restitution_half_cycle, "t_half_cycle_s": math.pi / wd,
+            "accel_mps2": lambda t: kelvin_response(t, k, c, m, v0)[2]}
+
 
 FS_HZ = 10_000.0
 G = 9.80665
@@ -102,13 +123,6 @@ def test_kelvin_critical_and_overdamped(zeta):
     # Near ζ = 1 the underdamped formula tends to v0/(ω e).
     if zeta == 0.999:
         assert cf["max_crush_m"] == pytest.approx(V0_MPS / (OMEGA_RADPS * math.e), rel=1e-3)
-
-
-def test_kelvin_rejects_bad_parameters():
-    with pytest.raises(ValueError):
-        kelvin_closed_form(-1.0, 1.0, 1.0, 1.0)
-    with pytest.raises(ValueError):
-        kelvin_closed_form(1.0, 1.0, 0.0, 1.0)
 
 
 # ---------------------------------------------------------------- integration

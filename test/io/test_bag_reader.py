@@ -316,8 +316,8 @@ def bad_cases(tmp_path_factory):
 
 BAD_NAMES = [
     "missing path", "no metadata.yaml", "not a bag", "corrupt mcap", "truncated mcap",
-    "empty bag",
-    "truncated sqlite3", "corrupt sqlite3", "sqlite3 without messages table", "missing topic", "wrong type",
+    "empty bag", "truncated sqlite3", "corrupt sqlite3", "sqlite3 without messages table",
+    "missing topic", "wrong type",
     "missing mass", "missing speed", "malformed yaml", "mass wrong type", "negative mass",
     "impossible speed", "bad axes", "no ros__parameters", "params file missing",
     "no params at all", "nan sample", "inf gyro", "non-increasing stamps", "duplicate stamps",
