@@ -82,6 +82,10 @@ def read_test(bag: str | Path, params: str | Path | None = None,
         if anchor_s is None:
             anchor_s = scan.imu[IMU1].envelope_peak_s()
         one = scan.imu[IMU1]
+        duration_s = (one.last_stamp - one.first_stamp) / 1e9
+        if not 0.0 <= anchor_s <= duration_s:
+            raise CrashInputError(bag, f"contact_time_s = {anchor_s:g} s lies outside the "
+                                  f"record (0 .. {duration_s:g} s)")
         i0, i1 = window.index_range(anchor_s, rate_hz, one.count)
         half_ns = 0.5e9 / rate_hz
         keep_ns = (one.first_stamp + i0 * 1e9 / rate_hz - half_ns,

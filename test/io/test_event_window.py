@@ -80,6 +80,15 @@ def test_without_contact_time_the_strongest_pulse_anchors_the_window(tmp_path, w
     assert CONTACT_S + 3.85 <= test.t_s[-1] <= CONTACT_S + 4.2
 
 
+def test_contact_time_beyond_the_record_is_refused(tmp_path, whole):
+    params = tmp_path / "late.yaml"
+    src = whole.source.with_name(whole.source.name + ".params.yaml").read_text()
+    params.write_text(src.replace(f"contact_time_s: {CONTACT_S}", "contact_time_s: 9.5"))
+    with pytest.raises(CrashInputError, match=r"contact_time_s = 9.5 s lies outside the "
+                                              r"record \(0 .. 7.9999 s\)"):
+        read_test(whole.source, params=params, window=WINDOW)
+
+
 def test_faults_outside_the_window_are_still_found(tmp_path, whole):
     acc = whole.accel1_mps2.copy()
     acc[78_000, 0] = np.nan  # 7.8 s: after the window
