@@ -1,6 +1,7 @@
 """Load: the node pipeline replayed N times in a row at full speed (zero lost messages by the
-recording's sample count, identical results each time), and peak memory of a replay for a
-3.3 s and a 60 s record at 10 kHz (SYNTHETIC bench tests). Prints figures; asserts nothing.
+recording's sample count, identical results each time), and the peak memory (RSS) of analyze
+and of the replay and each of its node processes for a 3.3 s, a 20 s and a 60 s record at
+10 kHz (SYNTHETIC bench tests). Prints figures; asserts nothing.
 
     python benchmarks/bench_load.py [--runs 20] [--long-s 60]
 """
