@@ -92,29 +92,15 @@ def test_sample_bags_pass_the_plausibility_checks(capsys):
         assert not [n for n in a.notes if "clipped" in n]
 
 
-def test_extra_unknown_topics_are_ignored(tmp_path, capsys):
+def test_extra_unknown_topics_are_ignored(tmp_path, bag_copier):
     """BAGS.md: a bag may carry other topics; the analysis is the same as without them."""
     import json
-    import shutil
 
-    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
+    def notes(i, _t):
+        return [("/diagnostics_text", f"note {i}"), ("/crash/notes", f"note {i}")] \
+            if i % 5000 == 0 else []
 
-    store = get_typestore(Stores.ROS2_KILTED)
-    dst = tmp_path / "extra"
-    string = store.types["std_msgs/msg/String"]
-    with Reader(POLE) as r, Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        conns = {c.id: w.add_connection(c.topic, c.msgtype, typestore=store)
-                 for c in r.connections}
-        extras = [w.add_connection("/diagnostics_text", "std_msgs/msg/String", typestore=store),
-                  w.add_connection("/crash/notes", "std_msgs/msg/String", typestore=store)]
-        for i, (c, t, raw) in enumerate(r.messages()):
-            w.write(conns[c.id], t, raw)
-            if i % 5000 == 0:
-                for e in extras:
-                    w.write(e, t, store.serialize_cdr(string(data=f"note {i}"),
-                                                      "std_msgs/msg/String"))
-    shutil.copy(POLE.with_name(POLE.name + ".params.yaml"), dst.with_name("extra.params.yaml"))
+    dst = bag_copier(POLE, tmp_path / "extra", every=notes)
     reports = {}
     for bag in (POLE, dst):
         out = tmp_path / f"out_{bag.name}"

@@ -119,23 +119,11 @@ def test_analysis_of_the_event_equals_the_whole_record(whole, event):
     assert part["max_crush_m"] == pytest.approx(0.5, rel=0.01)  # and it is the crash
 
 
-def test_log_times_unlike_the_stamps_still_give_the_window(tmp_path, long_bag, event):
+def test_log_times_unlike_the_stamps_still_give_the_window(tmp_path, long_bag, event,
+                                                           bag_copier):
     """The window is re-read through the storage index by log time (= header.stamp per
     BAGS.md); a recorder that logged receive times 10 s late must still get the right crop."""
-    import shutil
-
-    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
-
-    store = get_typestore(Stores.ROS2_KILTED)
-    dst = tmp_path / "late_log"
-    with Reader(long_bag) as r, Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        conns = {c.id: w.add_connection(c.topic, c.msgtype, typestore=store)
-                 for c in r.connections}
-        for c, t, raw in r.messages():
-            w.write(conns[c.id], t + 10_000_000_000, raw)
-    shutil.copy(long_bag.with_name(long_bag.name + ".params.yaml"),
-                dst.with_name(dst.name + ".params.yaml"))
+    dst = bag_copier(long_bag, tmp_path / "late_log", log_time_shift_ns=10_000_000_000)
     late = read_test(dst, window=WINDOW)
     assert late.is_cropped
     for name in ("t_s", "accel1_mps2", "accel2_mps2", "gyro_radps"):
