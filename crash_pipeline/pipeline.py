@@ -43,6 +43,7 @@ NODES = {
     "diagnosis": "crash_pipeline.nodes.diagnosis_node",
     "recorder": "crash_pipeline.nodes.recorder_node",
 }
+RECORDER = "recorder"
 #: matched readers every output needs before the run starts (the topology of the pipeline)
 SUBSCRIBERS = {"raw": 2, "filtered": 2, "kinematics": 3, "model": 2, "residuals": 1, "summary": 2,
                "acks": 1}
@@ -122,25 +123,45 @@ class Children:
         errors = [ln for ln in lines if "error" in ln.lower()]
         return (errors or lines or ["(no output)"])[-1]
 
-    def wait_all(self, timeout_s: float) -> None:
-        deadline = time.monotonic() + timeout_s
-        for name, p in self.procs.items():
-            left = max(0.1, deadline - time.monotonic())
-            try:
-                rc = p.wait(timeout=left)
-            except subprocess.TimeoutExpired:
-                raise PipelineError(f"node {name} did not finish within {timeout_s:g} s "
-                                    f"(last output: {self.last_line(name)})") from None
-            if rc != 0:
-                raise PipelineError(f"node {name} failed (exit {rc}): {self.last_line(name)}")
+    def _wait(self, name: str, until: float, spin) -> int | None:
+        p = self.procs[name]
+        while p.poll() is None and time.monotonic() < until:
+            spin() if spin is not None else time.sleep(0.01)
+        return p.poll()
 
-    def stop(self) -> None:
+    def finish(self, timeout_s: float, spin=None, grace_s: float = 0.5) -> None:
+        """The end of a successful run: the recorder must exit cleanly (results.mcap closed);
+        the other nodes, whose work the summary proves done, get ``grace_s`` to exit on their
+        own and are then stopped (a DDS writer can wait seconds for acknowledgements from a
+        reader that has just gone away; nothing of value is left in them at this point).
+
+        ``spin`` keeps this side's DDS readers served while it waits.
+        """
+        deadline = time.monotonic() + timeout_s
+        rc = self._wait(RECORDER, deadline, spin)
+        if rc is None:
+            raise PipelineError(f"node {RECORDER} did not finish within {timeout_s:g} s "
+                                f"(last output: {self.last_line(RECORDER)})")
+        if rc != 0:
+            raise PipelineError(f"node {RECORDER} failed (exit {rc}): "
+                                f"{self.last_line(RECORDER)}")
+        grace = time.monotonic() + grace_s
+        for name in self.procs:
+            rc = self._wait(name, grace, spin)
+            if rc not in (None, 0):
+                raise PipelineError(f"node {name} failed (exit {rc}): {self.last_line(name)}")
+        self._terminate()  # the rest; stop() reaps them
+
+    def _terminate(self) -> None:
         for p in self.procs.values():
             if p.poll() is None:
                 try:
                     os.killpg(p.pid, signal.SIGTERM)
                 except ProcessLookupError:
                     pass
+
+    def stop(self) -> None:
+        self._terminate()
         deadline = time.monotonic() + 3.0
         for p in self.procs.values():
             try:
@@ -274,8 +295,10 @@ def _execute(run: _Run) -> tuple[Path, dict]:
         tmp.write_text(yaml.safe_dump({"/**": {"ros__parameters": node_params}}))
         tmp.replace(run.params_file)  # atomic: the waiting nodes see it whole or not at all
         write_kelvin_params(stage / "model.params.yaml", given)
-        for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION"):
-            os.environ[key] = run.env[key]
+        for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION",
+                    "FASTDDS_DEFAULT_PROFILES_FILE"):
+            if key in run.env:
+                os.environ[key] = run.env[key]
         rclpy.init(args=["replay", "--ros-args", "-r", f"__ns:={run.ns}"],
                    domain_id=run.domain, signal_handler_options=SignalHandlerOptions.NO)
         try:
@@ -284,9 +307,9 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                               raw_subscribers=SUBSCRIBERS["raw"], chunks=iter_record(test))
             _drive(node, run.children, run.progress, run.timeout_s, timings, finish_offline)
             summary = json.loads(node.summary.report_json)
-            # keep this participant until the nodes are gone: peers that vanish first can
-            # delay their shutdown
-            run.children.wait_all(30.0)
+            # keep this participant (and serve its readers) until the recorder has closed
+            # results.mcap: peers that vanish first can delay the others' shutdown
+            run.children.finish(30.0, spin=lambda: rclpy.spin_once(node, timeout_sec=0.01))
             node.destroy_node()
         finally:
             rclpy.shutdown()
