@@ -19,6 +19,7 @@ import yaml
 
 from crash_pipeline.core.record import CrashTest, EventWindow
 from crash_pipeline.errors import CrashInputError
+from crash_pipeline.io.mcap_blocks import iter_blocks
 from crash_pipeline.io.params import CrashParams, load_params_file, parse_params_yaml
 
 IMU1 = "/crash/imu1"
@@ -134,10 +135,10 @@ def iter_record(test: CrashTest) -> Iterator[tuple[np.ndarray, np.ndarray, np.nd
                    _mask(g1, p.gyro_axes))
 
     for kind, topic, value in _iter_raw(bag, {}):
-        if kind != "message" or topic not in tracks:
+        if kind == "connection" or topic not in tracks:
             continue
         track = tracks[topic]
-        track.add(value)
+        track.add_rows(value) if kind == "rows" else track.add(value)
         if track.kept:
             queues[topic].extend(track.kept)
             track.kept = []
@@ -182,11 +183,22 @@ class _ImuTrack:
         if len(self.raw) >= DECODE_CHUNK:
             self.flush()
 
+    def add_rows(self, rows: np.ndarray) -> None:
+        """A block of same-size payloads (the fast MCAP path), after any pending messages."""
+        self.flush()
+        decoded = _decode_imu_rows(rows)
+        self._consume(*(decoded if decoded is not None else
+                        _decode_imu(self.bag, self.name, [bytes(r) for r in rows])))
+
     def flush(self) -> None:
         if not self.raw:
             return
-        stamps, acc, gyr, cov0 = _decode_imu(self.bag, self.name, self.raw)
+        decoded = _decode_imu(self.bag, self.name, self.raw)
         self.raw = []
+        self._consume(*decoded)
+
+    def _consume(self, stamps: np.ndarray, acc: np.ndarray, gyr: np.ndarray,
+                 cov0: np.ndarray) -> None:
         i0 = self.count
         if self.first_stamp is None:
             self.first_stamp = int(stamps[0])
@@ -403,9 +415,10 @@ def _scan(bag: Path, *, keep_ns: tuple[float, float] | None = None, spill_ns: in
                                             pairs=scan.pairs if validate else None)
             continue
         if topic == SPEED and scan.msgtypes.get(SPEED) == SPEED_TYPE:
-            scan.speed_raw.append(value)
+            scan.speed_raw += [bytes(r) for r in value] if kind == "rows" else [value]
         elif topic in scan.imu:
-            scan.imu[topic].add(value)
+            track = scan.imu[topic]
+            track.add_rows(value) if kind == "rows" else track.add(value)
     for track in scan.imu.values():
         track.flush()
     return scan
@@ -445,6 +458,11 @@ def _raw_rosbag2(bag: Path, custom: dict[str, str], log_range_ns: tuple[int, int
     from rosbags.typesys import Stores, get_typestore
 
     custom.update(_custom_data(bag))
+    storage = _single_mcap_file(bag)
+    fast = iter_blocks(storage, set(EXPECTED_TYPES), log_range_ns) if storage else None
+    if fast is not None:
+        yield from fast
+        return
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_KILTED)) as reader:
         wanted = [c for c in reader.connections if c.topic in EXPECTED_TYPES]
         for conn in wanted:
@@ -453,6 +471,17 @@ def _raw_rosbag2(bag: Path, custom: dict[str, str], log_range_ns: tuple[int, int
             start, stop = log_range_ns or (None, None)
             for conn, _, raw in reader.messages(connections=wanted, start=start, stop=stop):
                 yield "message", conn.topic, bytes(raw)
+
+
+def _single_mcap_file(bag: Path) -> Path | None:
+    """The storage file of a one-file MCAP rosbag2 (the fast path's case), else None."""
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text(encoding="utf-8"))
+    info = meta.get("rosbag2_bagfile_information", {}) if isinstance(meta, dict) else {}
+    files = info.get("relative_file_paths") or []
+    if info.get("storage_identifier") != "mcap" or len(files) != 1:
+        return None
+    path = bag / Path(str(files[0])).name
+    return path if path.is_file() else None
 
 
 def _custom_data(bag: Path) -> dict[str, str]:
@@ -472,6 +501,12 @@ def _raw_bare_mcap(bag: Path, custom: dict[str, str], log_range_ns: tuple[int, i
         for record in reader.iter_metadata():
             if record.name == "crash_pipeline":
                 custom.update(record.metadata)
+    fast = iter_blocks(bag, set(EXPECTED_TYPES), log_range_ns)
+    if fast is not None:
+        yield from fast
+        return
+    with bag.open("rb") as stream:
+        reader = make_reader(stream)
         start, stop = log_range_ns or (None, None)
         for schema, channel, message in reader.iter_messages(start_time=start, end_time=stop):
             if channel.topic not in EXPECTED_TYPES:
@@ -532,7 +567,15 @@ def _decode_imu_fast(raws: list[bytes]
     size = len(raws[0])
     if size < 16 or any(len(r) != size for r in raws):
         return None
-    buf = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), size)
+    return _decode_imu_rows(np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws),
+                                                                                  size))
+
+
+def _decode_imu_rows(buf: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """:func:`_decode_imu_fast` on an ``(n, size)`` uint8 array of CDR payloads."""
+    if buf.ndim != 2 or buf.shape[1] < 16:
+        return None
     if not (np.all(buf[:, 0] == 0) and np.all(buf[:, 1] == 1)):  # CDR little-endian only
         return None
     body = buf[:, 4:]

@@ -150,13 +150,33 @@ def test_project_writer_round_trip(tmp_path, storage):
 def test_fast_and_general_decoders_agree(good_bag):
     from crash_pipeline.io import bag_reader as br
 
-    raws = [data for kind, topic, data in br._iter_raw(good_bag, {})
-            if kind == "message" and topic == br.IMU1]
+    raws = []
+    for kind, topic, data in br._iter_raw(good_bag, {}):
+        if topic == br.IMU1 and kind == "message":
+            raws.append(data)
+        elif topic == br.IMU1 and kind == "rows":
+            raws += [bytes(r) for r in data]
     fast = br._decode_imu_fast(raws)
     slow = br._decode_imu_typestore(good_bag, br.IMU1, raws)
     assert fast is not None
     for a, b in zip(fast, slow, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("bag", ["pole_35kmh", "oblique_104kmh_20deg"])
+def test_block_reader_equals_the_general_reader(bag, monkeypatch):
+    """The MCAP block path gives the very record rosbags' message-by-message reader gives."""
+    from crash_pipeline.io import bag_reader as br
+
+    path = Path(__file__).resolve().parents[2] / "bags" / bag
+    assert "rows" in {kind for kind, _, _ in br._iter_raw(path, {})}  # the block path is taken
+    fast = read_test(path)
+    monkeypatch.setattr(br, "iter_blocks", lambda *a: None)
+    assert "rows" not in {kind for kind, _, _ in br._iter_raw(path, {})}
+    general = read_test(path)
+    for name in ("t_s", "accel1_mps2", "accel2_mps2", "gyro_radps", "speed_t_s", "speed_mps"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(general, name))
+    assert fast.params == general.params and fast.sample_rate_hz == general.sample_rate_hz
 
 
 def test_bare_mcap_and_embedded_params(tmp_path):
