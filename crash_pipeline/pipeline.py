@@ -43,7 +43,6 @@ NODES = {
     "diagnosis": "crash_pipeline.nodes.diagnosis_node",
     "recorder": "crash_pipeline.nodes.recorder_node",
 }
-RECORDER = "recorder"
 #: matched readers every output needs before the run starts (the topology of the pipeline)
 SUBSCRIBERS = {"raw": 2, "filtered": 2, "kinematics": 3, "model": 2, "residuals": 1, "summary": 2,
                "acks": 1}
@@ -123,34 +122,24 @@ class Children:
         errors = [ln for ln in lines if "error" in ln.lower()]
         return (errors or lines or ["(no output)"])[-1]
 
-    def _wait(self, name: str, until: float, spin) -> int | None:
-        p = self.procs[name]
-        while p.poll() is None and time.monotonic() < until:
-            spin() if spin is not None else time.sleep(0.01)
-        return p.poll()
+    def wait_all(self, timeout_s: float) -> None:
+        """Wait for every node to exit on its own (0), the recorder (results.mcap) included.
 
-    def finish(self, timeout_s: float, spin=None, grace_s: float = 0.5) -> None:
-        """The end of a successful run: the recorder must exit cleanly (results.mcap closed);
-        the other nodes, whose work the summary proves done, get ``grace_s`` to exit on their
-        own and are then stopped (a DDS writer can wait seconds for acknowledgements from a
-        reader that has just gone away; nothing of value is left in them at this point).
-
-        ``spin`` keeps this side's DDS readers served while it waits.
+        This side's participant stays until they are all gone: destroying it while peers are
+        being torn down can make Fast DDS spin forever in ``set_listener`` (seen once in 40
+        runs when the finished nodes were stopped instead of awaited).
         """
         deadline = time.monotonic() + timeout_s
-        rc = self._wait(RECORDER, deadline, spin)
-        if rc is None:
-            raise PipelineError(f"node {RECORDER} did not finish within {timeout_s:g} s "
-                                f"(last output: {self.last_line(RECORDER)})")
-        if rc != 0:
-            raise PipelineError(f"node {RECORDER} failed (exit {rc}): "
-                                f"{self.last_line(RECORDER)}")
-        grace = time.monotonic() + grace_s
-        for name in self.procs:
-            rc = self._wait(name, grace, spin)
-            if rc not in (None, 0):
+        for name, p in self.procs.items():
+            try:
+                rc = p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                self._terminate()  # each node says what it still waited for as it stops
+                time.sleep(1.0)
+                raise PipelineError(f"node {name} did not finish within {timeout_s:g} s "
+                                    f"(last output: {self.last_line(name)})") from None
+            if rc != 0:
                 raise PipelineError(f"node {name} failed (exit {rc}): {self.last_line(name)}")
-        self._terminate()  # the rest; stop() reaps them
 
     def _terminate(self) -> None:
         for p in self.procs.values():
@@ -307,9 +296,9 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                               raw_subscribers=SUBSCRIBERS["raw"], chunks=iter_record(test))
             _drive(node, run.children, run.progress, run.timeout_s, timings, finish_offline)
             summary = json.loads(node.summary.report_json)
-            # keep this participant (and serve its readers) until the recorder has closed
-            # results.mcap: peers that vanish first can delay the others' shutdown
-            run.children.finish(30.0, spin=lambda: rclpy.spin_once(node, timeout_sec=0.01))
+            # keep this participant until the nodes are gone: peers that vanish first can
+            # delay their shutdown
+            run.children.wait_all(30.0)
             node.destroy_node()
         finally:
             rclpy.shutdown()

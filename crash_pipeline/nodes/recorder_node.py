@@ -73,6 +73,9 @@ class RecorderNode(PipelineNode):
             self.ack(msg.seq)  # flow control: batch seq has passed the whole pipeline
         self._maybe_close()
 
+    def _last_seqs(self) -> str:
+        return ", ".join(f"{t} {c.expected - 1}" for t, c in self.checks.items())
+
     def _maybe_close(self) -> None:
         if self.summary_seen and self.finals == set(BATCH_TOPICS) and not self.done:
             self.writer.close()
@@ -80,6 +83,11 @@ class RecorderNode(PipelineNode):
 
     def destroy_node(self) -> None:
         if not self.done:
+            missing = sorted(set(BATCH_TOPICS) - self.finals) + ([] if self.summary_seen
+                                                                 else ["summary"])
+            print(f"recorder: error: stopped before the end of the run, results.mcap "
+                  f"removed; still waiting for: {', '.join(missing) or 'nothing'} (last batch "
+                  f"per topic: {self._last_seqs()})", file=sys.stderr, flush=True)
             self.writer.abort()
         super().destroy_node()
 
