@@ -18,8 +18,8 @@ Definitions (docs/severity.md has the derivations, sources and assumptions):
 * Impact severity level (EN 1317-2:2010, Table 4): A, B, C for ASI <= 1.0, 1.4, 1.9, each with
   THIV <= 33 km/h.
 
-EN 12767 (passive safety of support structures) classes are not provided: the sources
-available did not give its class tables clearly enough (docs/severity.md).
+The EN 12767:2007 classification (energy absorption category, occupant safety level) is in
+``crash_pipeline.core.en12767``; it takes the ASI and THIV computed here.
 
 Public API: ``asi``, ``thiv``, ``phd``, ``severity_level``, ``severity_report`` and the result
 types ``ASIResult``, ``THIVResult``, ``PHDResult``. Inputs are SI (s, m/s², rad/s, m, m/s); the
@@ -480,6 +480,9 @@ def severity_report(t_s: ArrayLike, ax_cg: ArrayLike, ay_cg: ArrayLike,
             "phd_g": "EN 1317-1:1998: max 10 ms moving mean of the horizontal resultant "
                      "after the head impact",
             "level": "EN 1317-2:2010 Table 4: A/B/C for ASI <= 1.0/1.4/1.9 with THIV <= 33 km/h",
-            "en12767": "not computed (class tables not confirmed, see docs/severity.md)",
+            "en12767": "EN 12767:2007 (not the 2019 edition's lettered classes; check the "
+                       "tables against your copy): Table 2 HE/LE/NE from the exit speed, "
+                       "Table 3 occupant safety level 3/2/1 from ASI and THIV, 35 km/h test: "
+                       "ASI <= 1.0 and THIV <= 27 km/h",
         },
     }

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from crash_pipeline.core.cg import cg_acceleration
+from crash_pipeline.core.en12767 import en12767_report
 from crash_pipeline.core.frames import PlanarKinematics
 from crash_pipeline.core.kinematics import kinematics_summary
 from crash_pipeline.core.severity import severity_report
@@ -57,6 +58,31 @@ def severity_section(a: Analysis) -> dict[str, Any]:
     return out
 
 
+def en12767_section(a: Analysis, i_end: int, kinematics: dict[str, Any],
+                    severity: dict[str, Any]) -> dict[str, Any]:
+    """``severity.en12767``: the EN 12767:2007 classification (docs/severity.md).
+
+    Exit speed: ``kinematics.planar.exit_speed_mps`` when the planar kinematics exist, else
+    the 1D longitudinal velocity at the end of the event window (sample ``i_end``); negative
+    when the vehicle moves against its heading at contact (a rebound). ASI and THIV are the
+    reported (rounded) figures of ``severity``.
+    """
+    if a.planar is not None and "planar" in kinematics:
+        vx, vy = a.planar.vx_global_mps[i_end], a.planar.vy_global_mps[i_end]
+        heading = np.radians(a.test.params.impact_angle_deg)  # global heading at contact
+        speed = float(kinematics["planar"]["exit_speed_mps"])
+        exit_mps = speed if vx * np.cos(heading) + vy * np.sin(heading) >= 0.0 else -speed
+        source = "kinematics.planar.exit_speed_mps"
+    else:
+        exit_mps = float(a.kinematics.velocity_mps[i_end])
+        source = "the 1D longitudinal velocity"
+    out = en12767_report(a.impact_speed_mps, exit_mps, severity["asi_2010"],
+                         severity["thiv_kmh"])
+    t_end = float(a.test.t_s[i_end] - a.contact_time_s)
+    out["notes"].insert(1, f"exit speed from {source} at t = {t_end:.3f} s after contact")
+    return out
+
+
 def report_dict(a: Analysis) -> dict[str, Any]:
     """The ``report.json`` document (the documented keys plus more; times from contact)."""
     k = a.kinematics
@@ -77,9 +103,12 @@ def report_dict(a: Analysis) -> dict[str, Any]:
     if a.yaw_rad is not None:
         kinematics["max_abs_yaw_deg"] = float(np.degrees(np.max(np.abs(a.yaw_rad[window]))))
         kinematics["yaw_at_window_end_deg"] = float(np.degrees(a.yaw_rad[window][-1]))
+    i_end = int(np.flatnonzero(window)[-1])
     if a.planar is not None:
-        kinematics["planar"] = planar_section(a.planar, np.flatnonzero(window)[-1],
-                                              a.impact_speed_mps, p.impact_angle_deg)
+        kinematics["planar"] = planar_section(a.planar, i_end, a.impact_speed_mps,
+                                              p.impact_angle_deg)
+    severity = severity_section(a)
+    severity["en12767"] = en12767_section(a, i_end, kinematics, severity)
     unmeasured = [f"accel {ax}" for ax in "xyz" if ax not in p.accel_axes]
     unmeasured += [f"gyro {ax}" for ax in "xyz" if ax not in p.gyro_axes]
     return {
@@ -95,7 +124,7 @@ def report_dict(a: Analysis) -> dict[str, Any]:
         "impact_angle_deg": float(p.impact_angle_deg),
         "unmeasured_channels": unmeasured,
         "kinematics": kinematics,
-        "severity": severity_section(a),
+        "severity": severity,
         "pulse_approximation": a.pulse_fits,
         "notes": a.notes,
     }
