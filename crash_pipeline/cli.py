@@ -149,6 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--batch-size", type=int, default=2000,
                            help="samples per message (default 2000; see bench_replay.py)")
             p.add_argument("--clock", action="store_true", help="also publish /clock")
+            p.add_argument("--composed", action="store_true",
+                           help="the nodes in this process on one executor (a component "
+                           "container) instead of one process each: no fault isolation")
         p.set_defaults(func=target)
 
     p = sub.add_parser("campaign", help="analyse and diagnose every test under some folders "
@@ -184,7 +187,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     try:
         out, report = run_replay(args.bag, params=args.params, out=args.out, config=args.config,
                                  rate=args.rate, batch_size=args.batch_size, clock=args.clock,
-                                 plots=not args.no_plots)
+                                 plots=not args.no_plots, composed=args.composed)
     except PipelineError as err:
         print(f"{PROG}: pipeline failed: {err}", file=sys.stderr)
         return 3

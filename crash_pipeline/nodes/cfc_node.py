@@ -70,8 +70,12 @@ class CFCFilterNode(PipelineNode):
         self.next_index += n
 
 
+#: what ``main`` runs in a process of its own, and ``replay --composed`` builds in its own
+NODE_CLASS = CFCFilterNode
+
+
 def main() -> int:
-    return run_node(CFCFilterNode)
+    return run_node(NODE_CLASS)
 
 
 if __name__ == "__main__":

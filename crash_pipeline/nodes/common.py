@@ -259,6 +259,13 @@ class PipelineNode(Node):
         timeout = rclpy.duration.Duration(seconds=0.05)
         return all(pub.wait_for_all_acked(timeout) for pub in self.publishers)
 
+    def flush(self, spin_once: Callable[[float], None], timeout_s: float = 5.0) -> None:
+        """Spin (``spin_once(seconds)``) until every publisher's messages are acknowledged, for
+        at most ``timeout_s``: a done node leaves nothing half-delivered behind."""
+        deadline = time.monotonic() + timeout_s
+        while not self.publishers_flushed() and time.monotonic() < deadline:
+            spin_once(0.01)
+
     # -- failures and the end of the run ---------------------------------------------------
     def fail(self, message: str) -> None:
         """Record the node's first fault (logged now; the process exits with it)."""
@@ -282,7 +289,10 @@ class PipelineNode(Node):
                 self._end_result = (then, work())
             except Exception as err:  # noqa: BLE001 - reported on the executor's thread
                 self._end_error = err
-            self._end_done.trigger()
+            try:
+                self._end_done.trigger()
+            except Exception:  # noqa: BLE001 - the node was destroyed meanwhile (run stopped)
+                pass
 
         threading.Thread(target=target, name=f"{self.get_name()}-end-of-run",
                          daemon=True).start()
@@ -301,50 +311,72 @@ class PipelineNode(Node):
             self.fail(f"end of run: {type(err).__name__}: {err}")
 
 
+class NodeWatch:
+    """What a node's spin loop checks between callbacks: once its inputs and outputs are matched
+    it announces itself ready (``Ack(READY)``); before that the discovery timeout applies,
+    while batches flow the stall timeout, in the end phase the finish timeout (a timeout is a
+    failure of the node, ``node.failure``). One per node, in a process of its own or composed."""
+
+    def __init__(self, node: PipelineNode) -> None:
+        self.node = node
+        self.discovery_s = node.value("discovery_timeout_s")
+        self.stall_s = node.value("stall_timeout_s")
+        self.finish_s = node.value("finish_timeout_s")
+        self.started = time.monotonic()
+        self.discovered = False
+
+    def check(self, now: float) -> None:
+        node = self.node
+        if not self.discovered:
+            if node.ready():
+                self.discovered = True
+                node.ack(READY)
+                node.last_input = now
+                node.get_logger().info(f"ready: inputs {', '.join(node.inputs)} matched")
+            elif now - self.started > self.discovery_s:
+                missing = [t for t in node.inputs if node.count_publishers(t) == 0]
+                what = (f"no publisher on {', '.join(missing)}" if missing
+                        else "its outputs' subscribers never matched")
+                node.fail(f"{what} after {self.discovery_s:g} s (peer not started, or on "
+                          "another ROS_DOMAIN_ID?)")
+        elif node.finishing_since is not None:
+            if now - node.finishing_since > self.finish_s:
+                node.fail(f"the end of the run took longer than {self.finish_s:g} s")
+        elif now - node.last_input > self.stall_s:
+            node.fail(f"no message on {', '.join(node.inputs)} for {self.stall_s:g} s "
+                      "(stalled peer?)")
+
+
 def spin_node(node: PipelineNode) -> int:
     """Spin until the node is done (0) or has failed (3); ``node.failure`` says why."""
-    discovery_s = node.value("discovery_timeout_s")
-    stall_s = node.value("stall_timeout_s")
-    finish_s = node.value("finish_timeout_s")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    started = time.monotonic()
-    discovered = False
+    watch = NodeWatch(node)
     try:
         while True:
             executor.spin_once(timeout_sec=0.02)
-            now = time.monotonic()
             if node.failure is not None:
                 return EXIT_FAILED
             if node.done:
-                deadline = now + 5.0
-                while not node.publishers_flushed() and time.monotonic() < deadline:
-                    executor.spin_once(timeout_sec=0.01)
+                node.flush(lambda t: executor.spin_once(timeout_sec=t))
                 node.get_logger().info("done")
                 return EXIT_OK
-            if not discovered:
-                if node.ready():
-                    discovered = True
-                    node.ack(READY)
-                    node.last_input = now
-                    node.get_logger().info(f"ready: inputs {', '.join(node.inputs)} matched")
-                elif now - started > discovery_s:
-                    missing = [t for t in node.inputs if node.count_publishers(t) == 0]
-                    what = (f"no publisher on {', '.join(missing)}" if missing
-                            else "its outputs' subscribers never matched")
-                    node.fail(f"{what} after {discovery_s:g} s (peer not started, or on "
-                              "another ROS_DOMAIN_ID?)")
-            elif node.finishing_since is not None:
-                if now - node.finishing_since > finish_s:
-                    node.fail(f"the end of the run took longer than {finish_s:g} s")
-            elif now - node.last_input > stall_s:
-                node.fail(f"no message on {', '.join(node.inputs)} for {stall_s:g} s "
-                          "(stalled peer?)")
+            watch.check(time.monotonic())
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     finally:
         executor.remove_node(node)
         executor.shutdown(timeout_sec=0.0)
+
+
+def build_node(factory: type[PipelineNode]) -> PipelineNode:
+    """The node built from the parameters of the current rclpy context (a node process's
+    ``--params-file``, or the replay's when the nodes are composed into it); a parameter the
+    node does not declare is refused (``ParameterError``; shutting the context down destroys
+    the refused node)."""
+    node = factory()
+    node.reject_unknown_parameters()
+    return node
 
 
 #: Set by the replay, which starts the nodes while it is still analysing the bag: the node
@@ -398,8 +430,7 @@ def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> 
     rc = EXIT_FAILED
     fatal: str | None = None
     try:
-        node = factory()
-        node.reject_unknown_parameters()
+        node = build_node(factory)
         rc = spin_node(node)
         if rc == EXIT_FAILED:
             fatal = node.failure or "failed"

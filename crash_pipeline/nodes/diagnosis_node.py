@@ -258,8 +258,12 @@ class DiagnosisNode(PipelineNode):
         return json.loads(report_json_text({"d": diagnosis_report(d)}))["d"]
 
 
+#: what ``main`` runs in a process of its own, and ``replay --composed`` builds in its own
+NODE_CLASS = DiagnosisNode
+
+
 def main() -> int:
-    return run_node(DiagnosisNode)
+    return run_node(NODE_CLASS)
 
 
 if __name__ == "__main__":

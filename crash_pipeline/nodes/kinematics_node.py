@@ -173,8 +173,12 @@ class KinematicsNode(PipelineNode):
         return out
 
 
+#: what ``main`` runs in a process of its own, and ``replay --composed`` builds in its own
+NODE_CLASS = KinematicsNode
+
+
 def main() -> int:
-    return run_node(KinematicsNode)
+    return run_node(NODE_CLASS)
 
 
 if __name__ == "__main__":

@@ -59,8 +59,12 @@ class KelvinModelNode(PipelineNode):
                            summary_json=summary, last=msg.final)
 
 
+#: what ``main`` runs in a process of its own, and ``replay --composed`` builds in its own
+NODE_CLASS = KelvinModelNode
+
+
 def main() -> int:
-    return run_node(KelvinModelNode)
+    return run_node(NODE_CLASS)
 
 
 if __name__ == "__main__":

@@ -111,8 +111,12 @@ class RecorderNode(PipelineNode):
         super().destroy_node()
 
 
+#: what ``main`` runs in a process of its own, and ``replay --composed`` builds in its own
+NODE_CLASS = RecorderNode
+
+
 def main() -> int:
-    return run_node(RecorderNode)
+    return run_node(NODE_CLASS)
 
 
 if __name__ == "__main__":

@@ -3,17 +3,21 @@
 1. Read and validate the bag; run the offline analysis and identify the model (unless the
    parameters file already holds identified ``kelvin`` parameters), exactly as ``analyze``.
 2. Start the nodes as separate processes on an isolated DDS domain (localhost-only discovery,
-   a namespace per run): cfc_filter → kinematics → kelvin_model → diagnosis → recorder.
+   a namespace per run): cfc_filter → kinematics → kelvin_model → diagnosis → recorder; or
+   (``composed``) build the same nodes in this process, on one executor with the replay node
+   (``nodes/container.py``), on the same kind of isolated domain.
 3. Replay the channels in lock-step (this process is the replay node), wait for the recorder.
 4. Write ``DIR/results.mcap`` (+ metadata.yaml), ``report.json`` and plots, atomically. The
    kinematics and model figures of the report are the ones the nodes computed.
 
-Ctrl-C or SIGTERM stops every process; a failed node stops the run within seconds, naming it.
+Ctrl-C or SIGTERM stops every process (every node); a failed node stops the run within
+seconds, naming it.
 """
 
 from __future__ import annotations
 
 import copy
+import importlib
 import json
 import os
 import shutil
@@ -23,6 +27,7 @@ import sys
 import tempfile
 import time
 import uuid
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +37,7 @@ import yaml
 from crash_pipeline.io.bag_reader import default_params_path, iter_record, read_test
 from crash_pipeline.io.model_params import KelvinParams, read_kelvin_params, write_kelvin_params
 from crash_pipeline.nodes.common import WAIT_ENV
+from crash_pipeline.nodes.container import Container
 from crash_pipeline.nodes.isolation import isolated_env, pick_domain_id
 from crash_pipeline.report.document import report_dict
 from crash_pipeline.report.output import REPORT, report_json_text, staged_output
@@ -59,6 +65,8 @@ NODE_KINEMATICS_KEYS = ("impact_speed_mps", "max_crush_m", "t_max_crush_s", "reb
                         "peak_decel_cfc60_g", "peak_decel_cfc180_g")
 NODE_MODEL_KEYS = ("params", "max_crush_m", "t_max_crush_s", "rebound_speed_mps", "rmse",
                    "iso18571", "iso18571_scores")
+#: report.json's pipeline.mode: one process per node, or the nodes composed into the replay's
+MULTI_PROCESS, COMPOSED = "multi_process", "composed"
 
 
 class PipelineError(RuntimeError):
@@ -110,8 +118,6 @@ def _node_params(test, analysis, model: KelvinParams, out_stage: Path) -> dict[s
 def _params_file_content(values: dict[str, Any]) -> dict[str, Any]:
     """One section per node (``/**/<name>``) holding exactly the parameters it declares: a
     node refuses parameters it does not know, and reports a required one that is missing."""
-    import importlib
-
     from crash_pipeline.nodes.common import COMMON_PARAMETERS
 
     content: dict[str, Any] = {}
@@ -151,6 +157,13 @@ class Children:
             if rc is not None and rc != 0:
                 return name, rc
         return None
+
+    def failure(self) -> str | None:
+        """The first node that failed, named with its exit status and last line, or None."""
+        if (bad := self.failed()) is None:
+            return None
+        name, rc = bad
+        return f"node {name} failed (exit {rc}): {self.last_line(name)}"
 
     def last_line(self, name: str) -> str:
         log = self.logs[name]
@@ -199,7 +212,7 @@ class Children:
             log.close()
 
 
-def _merge(report: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
+def _merge(report: dict[str, Any], summary: dict[str, Any], mode: str) -> dict[str, Any]:
     """The report with the figures the nodes computed in place of the offline ones."""
     kin = summary["kinematics"]
     for key in NODE_KINEMATICS_KEYS:
@@ -215,6 +228,7 @@ def _merge(report: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
         + [f"models.kelvin.{k}" for k in NODE_MODEL_KEYS]
         + (["diagnosis"] if "diagnosis" in summary else []),
         "nodes": list(NODES),
+        "mode": mode,
     }
     return report
 
@@ -224,12 +238,15 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
                rate: float = 0.0, batch_size: int = 2000,
                window: int = 8, clock: bool = False, plots: bool = True,
                progress: bool | None = None, timeout_s: float = 600.0,
-               timings: dict[str, float] | None = None) -> tuple[Path, dict]:
+               timings: dict[str, float] | None = None,
+               composed: bool = False) -> tuple[Path, dict]:
     """Run the node pipeline on one bag; returns the output folder and the report.
 
     ``config``: the analysis config (``config/analysis.yaml`` format; default: that file),
     as for ``analyze``. ``timings`` (if given) receives wall times of the phases, for the
-    benchmark; they are kept out of report.json, which must not depend on the machine.
+    benchmark (report.json's ``pipeline.timings`` holds them too). ``composed``: the nodes
+    run in this process on one executor instead of one process each (same nodes, topics and
+    results; no fault isolation between them).
     """
     clock0 = time.perf_counter()
     timings = {} if timings is None else timings
@@ -245,11 +262,13 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
                progress=sys.stderr.isatty() if progress is None else progress,
                timeout_s=timeout_s, timings=timings, clock0=clock0, children=Children(),
                run_dir=run_dir, params_file=run_dir / "run.params.yaml", domain=domain,
-               env=isolated_env(domain), ns=f"/crash_pipeline/r{uuid.uuid4().hex[:10]}")
+               env=isolated_env(domain), ns=f"/crash_pipeline/r{uuid.uuid4().hex[:10]}",
+               composed=composed)
     run.env[WAIT_ENV] = str(run.params_file)
     # Start the node processes now: their imports (rclpy, numpy, scipy: ~1 s each) overlap the
     # offline analysis below; they wait for the parameters file before initialising ROS.
-    for name, module in NODES.items():
+    # Composed, the nodes are built in _execute, once the parameters file is written.
+    for name, module in ({} if composed else NODES).items():
         run.children.start(name, module, run.ns, run.params_file, run.env)
     try:
         return _execute(run)
@@ -282,6 +301,7 @@ class _Run:
     domain: int
     env: dict[str, str]
     ns: str
+    composed: bool = False
 
 
 def _execute(run: _Run) -> tuple[Path, dict]:
@@ -330,23 +350,44 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                     "FASTDDS_DEFAULT_PROFILES_FILE"):
             if key in run.env:
                 os.environ[key] = run.env[key]
-        rclpy.init(args=["replay", "--ros-args", "-r", f"__ns:={run.ns}"],
-                   domain_id=run.domain, signal_handler_options=SignalHandlerOptions.NO)
+        # composed: the nodes of this context read their sections of the same parameters file
+        args = ["replay", "--ros-args", "-r", f"__ns:={run.ns}"] \
+            + (["--params-file", str(run.params_file)] if run.composed else [])
+        rclpy.init(args=args, domain_id=run.domain,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        container: Container | None = None
         try:
             node = ReplayNode(test, nodes=list(NODES), batch_size=run.batch_size,
                               window=run.window, rate=run.rate, clock=run.clock,
                               raw_subscribers=SUBSCRIBERS["raw"], chunks=iter_record(test))
-            _drive(node, run.children, run.progress, run.timeout_s, marks, finish_offline)
+            if run.composed:
+                container = Container({name: importlib.import_module(module).NODE_CLASS
+                                       for name, module in NODES.items()})
+                container.add(node)
+                container.build()
+                spin_once, failure = container.spin_once, container.check
+            else:
+                spin_once = lambda t: rclpy.spin_once(node, timeout_sec=t)  # noqa: E731
+                failure = run.children.failure
+            _drive(node, spin_once, failure, run.progress, run.timeout_s, marks,
+                   finish_offline)
             summary = json.loads(node.summary.report_json)
             latency = node.latency_timings() if run.rate > 0.0 else {}
-            # keep this participant until the nodes are gone: peers that vanish first can
-            # delay their shutdown
-            run.children.wait_all(30.0)
-            node.destroy_node()
+            if container is not None:
+                if (why := container.wait_done(30.0)) is not None:
+                    raise PipelineError(why)
+            else:
+                # keep this participant until the nodes are gone: peers that vanish first can
+                # delay their shutdown
+                run.children.wait_all(30.0)
+                node.destroy_node()
         finally:
+            if container is not None:
+                container.destroy()
             rclpy.shutdown()
         marks["nodes_gone"] = time.perf_counter()
-        report, models = _merge(deferred["report"], summary), deferred["models"]
+        report = _merge(deferred["report"], summary, COMPOSED if run.composed else MULTI_PROCESS)
+        models = deferred["models"]
         if run.plots:
             from crash_pipeline.report.html import write_html
             from crash_pipeline.report.plots import write_plots
@@ -391,14 +432,17 @@ def _pipeline_timings(marks: dict[str, float], clock0: float, n_samples: int
     }
 
 
-def _drive(node, children: Children, progress: bool, timeout_s: float,
-           marks: dict[str, float], while_waiting=None) -> None:
+def _drive(node, spin_once: Callable[[float], None], failure: Callable[[], str | None],
+           progress: bool, timeout_s: float, marks: dict[str, float],
+           while_waiting=None) -> None:
     """Replay every batch, then wait for the summary; ``while_waiting`` runs on a worker
     thread from the moment the last batch is recorded, so that the summary is received (and
-    timed) when it comes. ``marks`` receives the instants (perf_counter) of the phases."""
-    import threading
+    timed) when it comes. ``marks`` receives the instants (perf_counter) of the phases.
 
-    import rclpy
+    ``spin_once(timeout_s)`` runs the replay node's callbacks (composed: every node's);
+    ``failure()`` names a failed node (composed: it also makes each node's checks).
+    """
+    import threading
 
     started = time.monotonic()
     last_print = 0.0
@@ -431,11 +475,10 @@ def _drive(node, children: Children, progress: bool, timeout_s: float,
         else (lambda s: None)
     # a busy recorder may acknowledge the last batches after the summary came
     while node.summary is None or node.recorded() < node.n_batches:
-        rclpy.spin_once(node, timeout_sec=0.0 if node.all_ready else 0.02)
+        spin_once(0.0 if node.all_ready else 0.02)
         all_recorded = note()
-        if (bad := children.failed()) is not None:
-            name, rc = bad
-            raise PipelineError(f"node {name} failed (exit {rc}): {children.last_line(name)}")
+        if (why := failure()) is not None:
+            raise PipelineError(why)
         now = time.monotonic()
         if not node.all_ready:
             if now - started > 60.0:
@@ -450,7 +493,7 @@ def _drive(node, children: Children, progress: bool, timeout_s: float,
             sent += 1
         if not sent:
             # nothing to send: wait in the executor until an ack (or the summary) comes
-            rclpy.spin_once(node, timeout_sec=0.02 if all_recorded else 0.002)
+            spin_once(0.02 if all_recorded else 0.002)
             all_recorded = note()
         # once every batch is through, the nodes' end-of-run work may take long (a loaded
         # machine): the overall timeout applies then, and a node that dies is seen above
