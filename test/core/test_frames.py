@@ -47,7 +47,9 @@ def test_rotation_matrix_orthonormal_and_matches_scipy(roll, pitch, yaw):
     assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-12)
     ref = Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_matrix()
     np.testing.assert_allclose(r, ref, atol=1e-12)
-    np.testing.assert_allclose(rpy_from_rotation_matrix(r), [roll, pitch, yaw], atol=1e-9)
+    # roll and yaw are angles: +pi and -pi are the same attitude, so compare them wrapped
+    wrapped = np.angle(np.exp(1j * (rpy_from_rotation_matrix(r) - [roll, pitch, yaw])))
+    np.testing.assert_allclose(wrapped, 0.0, atol=1e-9)
 
 
 def _elementary(roll, pitch, yaw):
