@@ -11,10 +11,12 @@ truth sidecar is read only here, to score.
 
 Prints per suite: how many were analysed (none may be refused), top-1 (the first crash-phase
 effect selected equals the label; for ``rolling_resistance`` and ``clean`` cases see below),
-false positives on clean cases (any crash-phase or sensor effect selected; ``rolling_resistance``
-is allowed, it is background physics), selections that fit worse than the baseline (must be
-0), the median after/before acceleration RMSE, the planar exit speed and angle errors against
-the truth (corrected kinematics when a sensor effect was selected) and the wall time.
+false positives on clean cases (any crash-phase or sensor effect selected; the truth's
+background physics, ``rolling_resistance`` and a ``soft_onset``, is allowed), sensor effects
+selected where the label is vehicle physics (must be 0), selections that fit worse than the
+baseline (must be 0), the median after/before acceleration RMSE, the planar exit speed and
+angle errors against the truth (corrected kinematics when a sensor effect was selected) and
+the wall time.
 """
 
 from __future__ import annotations
@@ -35,14 +37,17 @@ from crash_pipeline.workflow.analyze import analyze_test
 ENVIRONMENT = "environment"
 
 
-def _score(label: str, selected: list[str]) -> tuple[bool, bool]:
-    """(top-1 right, false positive) for one case."""
-    crash = [e for e in selected if fx.effect(e).kind != ENVIRONMENT]
+def _score(label: str, selected: list[str], background: list[str]) -> tuple[bool, bool, bool]:
+    """(top-1 right, false positive, a sensor blamed) for one case. The truth's background
+    physics (a drag, a soft onset) may be found; it is neither a hit nor an error."""
+    crash = [e for e in selected if fx.effect(e).kind != ENVIRONMENT and e not in background]
+    blamed = any(fx.effect(e).is_sensor_effect for e in crash) and (
+        label == "clean" or not fx.effect(label).is_sensor_effect)
     if label == "clean":
-        return not crash, bool(crash)
+        return not crash, bool(crash), blamed
     if label == "rolling_resistance":
-        return (not crash and "rolling_resistance" in selected), bool(crash)
-    return bool(crash) and crash[0] == label, False
+        return (not crash and "rolling_resistance" in selected), bool(crash), blamed
+    return bool(crash) and crash[0] == label, False, blamed
 
 
 def run_suite(name: str, cases, out: Path) -> dict:
@@ -59,9 +64,10 @@ def run_suite(name: str, cases, out: Path) -> dict:
             print(f"  {bag.name:28s} {label:20s} REFUSED: {err}", flush=True)
             continue
         d = rep["diagnosis"]
-        top1, fp = _score(label, d["selected"])
+        top1, fp, blamed = _score(label, d["selected"], truth["case"].get("background", []))
         row = {"test": bag.name, "label": label, "selected": d["selected"],
                "baseline": d["baseline"], "top1": top1, "false_positive": fp,
+               "sensor_blamed": blamed,
                "ratio": d["after"]["rmse_accel_g"] / d["before"]["rmse_accel_g"],
                "worse": d["after"]["rmse_accel_g"] > d["before"]["rmse_accel_g"] + 1e-12,
                "wall_s": time.perf_counter() - t0, "diag_s": d["wall_time_s"]}
@@ -83,6 +89,7 @@ def run_suite(name: str, cases, out: Path) -> dict:
         "top1": sum(r["top1"] for r in eff) / max(len(eff), 1), "effect_cases": len(eff),
         "false_positives": sum(r["false_positive"] for r in clean), "clean_cases": len(clean),
         "worse_than_baseline": sum(r["worse"] for r in done),
+        "sensor_blamed_for_vehicle_physics": sum(r["sensor_blamed"] for r in done),
         "median_rmse_ratio": statistics.median(r["ratio"] for r in done) if done else None,
         "median_wall_s": statistics.median(r["wall_s"] for r in done) if done else None,
     }

@@ -47,6 +47,10 @@ FRONTAL_LABELS = (
 _OBLIQUE_TAG, _FRONTAL_TAG = 0x0B1, 0xF20
 
 
+#: a smooth force onset over at least this crush is listed as background physics
+SOFT_ONSET_BACKGROUND_M = 0.005
+
+
 def _label(labels: tuple[str, ...], seed: int, index: int, tag: int) -> str:
     block, pos = divmod(index, len(labels))
     perm = np.random.default_rng([seed, block, tag, 1]).permutation(len(labels))
@@ -142,6 +146,9 @@ def _hardening(rng: np.random.Generator, k: float, x_max: float) -> dict[str, ob
 def _finish(sc: Scenario, rng: np.random.Generator, label: str, background: list[str],
             suite: str, seed: int, index: int) -> Scenario:
     """Label the case, and give it a randomised sensor chain whose range fits its pulse."""
+    if sc.onset_m >= SOFT_ONSET_BACKGROUND_M:
+        # the smooth onset is physics every case has; listed so that finding it is no error
+        background = [*background, "soft_onset"]
     case = {"suite": suite, "seed": seed, "index": index, "label": label,
             "background": background}
     sensors = _sensor_model(rng, _full_scale_g(_pre_run(sc)[1]))

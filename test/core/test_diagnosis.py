@@ -20,6 +20,7 @@ from crash_pipeline import read_test
 from crash_pipeline.bench import scenarios
 from crash_pipeline.bench.export import truth_path, write_synthetic
 from crash_pipeline.core import diagnosis as dx
+from crash_pipeline.core import effects as fx
 from crash_pipeline.workflow.analysis import analyze_signals
 from crash_pipeline.workflow.diagnose import (
     diagnose_analysis,
@@ -45,8 +46,12 @@ CASES = {
     "stiffness_hardening": ("stiffness_hardening", {"crush_m": 0.25, "k2_n_per_m": 0.6 * K}),
     "accel_bias": ("accel_bias", {"sensor1_mps2": [0.3, 0.0, 0.0],
                                   "sensor2_mps2": [0.3, 0.0, 0.0]}),
-    "time_offset": ("time_offset", {"offset_s": 0.0025}),
+    # the clock late by 2.5 ms: force before the stated contact, which no vehicle physics gives
+    "time_offset": ("time_offset", {"offset_s": -0.0025}),
+    # a soft start of the crush (bumper, foam): vehicle physics that a late clock imitates
+    "soft_onset": (None, {}),
 }
+ONSET_M = 0.03
 
 
 @pytest.fixture(scope="module")
@@ -56,6 +61,8 @@ def diagnosed(tmp_path_factory):
         sc = _base(seed=60 + i)
         if effect:
             sc = scenarios.with_effect(sc, effect, **params)
+        if label == "soft_onset":
+            sc = dataclasses.replace(sc, onset_m=ONSET_M)
         bag = write_synthetic(sc, tmp_path_factory.mktemp(label) / label)
         truth_path(bag).unlink()                 # the diagnosis must never need the truth
         a = analyze_signals(read_test(bag))
@@ -84,11 +91,21 @@ def test_concealed_effect_is_found_first_and_improves_the_fit(diagnosed, label):
     assert d.result.final.holdout["heldout_improvement"] > 0.0
 
 
+def test_a_soft_onset_is_vehicle_physics_not_a_late_clock(diagnosed):
+    _, _, d = diagnosed["soft_onset"]
+    assert d.result.selected[:1] == ("soft_onset",)
+    assert not any(fx.effect(e).is_sensor_effect for e in d.result.selected)
+    assert d.after.rmse_accel_g < d.before.rmse_accel_g
+    # the generator's onset is the same smoothstep: the fitted length is its own
+    onset = d.result.final.params["soft_onset"]["onset_m"]
+    assert onset == pytest.approx(ONSET_M, rel=0.3)
+
+
 def test_fitted_effect_parameters_are_near_the_truth(diagnosed):
     p = diagnosed["accel_bias"][2].result.final.params["accel_bias"]
     assert p["bias_x_mps2"] == pytest.approx(0.3, abs=0.05)
     p = diagnosed["time_offset"][2].result.final.params["time_offset"]
-    assert p["offset_s"] == pytest.approx(0.0025, abs=5e-4)
+    assert p["offset_s"] == pytest.approx(-0.0025, abs=5e-4)
     p = diagnosed["stiffness_hardening"][2].result.final.params["stiffness_hardening"]
     assert p["crush_m"] == pytest.approx(0.25, abs=0.05)
     sc, a, d = diagnosed["hysteresis"]

@@ -80,6 +80,13 @@ def explain(res: DiagnosisResult, before: Mapping[str, float], after: Mapping[st
         if runner:
             parts.append(f"Also considered: {runner[0].name} (Delta IC {runner[0].delta_ic:.0f}"
                          ", not needed once the selection is in).")
+        rival = _rival(res)
+        if rival is not None:
+            parts.append(f"Nearly as good: {rival.name} (Delta IC {rival.delta_ic:.1f}), a "
+                         f"{'sensor' if fx.effect(rival.name).is_sensor_effect else 'vehicle'}"
+                         " explanation of the same mismatch; the vehicle physics is preferred "
+                         "unless the sensor effect is significantly better. Evidence outside "
+                         "these channels (contact switch, film, mounting) decides.")
     else:
         best = res.candidates[0] if res.candidates else None
         if best is not None:
@@ -93,6 +100,18 @@ def explain(res: DiagnosisResult, before: Mapping[str, float], after: Mapping[st
     for nm, why in res.not_candidates.items():
         parts.append(f"{nm}: {why}.")
     return " ".join(parts)
+
+
+def _rival(res: DiagnosisResult) -> CandidateFit | None:
+    """A sensor effect within the IC threshold of the first selected vehicle effect."""
+    first = next((c for c in res.candidates if c.effects and c.effects[0] == res.selected[0]),
+                 None)
+    if first is None or fx.effect(first.name).is_sensor_effect:
+        return None
+    thr = res.settings.get("ic_threshold", 5.0)
+    return next((c for c in res.candidates if c.effects[0] not in res.selected and c.plausible
+                 and fx.effect(c.name).is_sensor_effect
+                 and c.delta_ic >= first.delta_ic - thr), None)
 
 
 def remaining(res: DiagnosisResult) -> str:

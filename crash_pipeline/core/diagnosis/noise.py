@@ -12,10 +12,15 @@ from crash_pipeline.core.diagnosis.data import Noise
 from crash_pipeline.core.diagnosis.problem import FitProblem
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 
+#: the crash-phase sigma's cap, a multiple of its median over the pulse
+CRASH_CAP = 2.0
+
 
 def estimate_noise(p: FitProblem, baseline_m60: np.ndarray, baseline_m180: np.ndarray,
-                   rest_threshold_g: float = 0.5, band_hz: float = 30.0) -> Noise:
-    """sigma(t) from the data: rest segments and the > 30 Hz band of the baseline residual."""
+                   rest_threshold_g: float = 0.5, band_hz: float = 30.0,
+                   crash_cap: float | None = CRASH_CAP) -> Noise:
+    """sigma(t) from the data: rest segments and the > 30 Hz band of the baseline residual,
+    in the crash at most ``crash_cap`` times its median over the pulse (None: uncapped)."""
     t, fs = p.t, p.fs
     r60 = p.a60 - baseline_m60
     sos = butter(2, band_hz, btype="highpass", fs=fs, output="sos")
@@ -37,11 +42,16 @@ def estimate_noise(p: FitProblem, baseline_m60: np.ndarray, baseline_m180: np.nd
         method = "no rest segment: >30 Hz band of the residual only"
     sigma_rest = max(sigma_rest, 1e-3)
     crash = scale * local
+    in_crash = (t >= 0.0) & (np.abs(p.a60) > G) & ~rest       # the record's own pulse
+    med = float(np.median(crash[in_crash])) if np.any(in_crash) else math.nan
+    if math.isfinite(med) and crash_cap is not None:
+        # the high band of the baseline's residual also holds the baseline's own misfit
+        # (a shifted onset, a missed peak): uncapped, a large misfit would raise sigma where
+        # it is and so hide the very evidence that could explain it
+        crash = np.minimum(crash, crash_cap * med)
     sigma = np.sqrt(sigma_rest ** 2 + np.where(rest, 0.0, crash) ** 2)
     corr = max(1.0, fs / (2.0 * cfc_band) / p.dec)
     n = int(p.idx.size)
-    in_crash = (t >= 0.0) & (np.abs(p.a60) > G) & ~rest       # the record's own pulse
-    med = float(np.median(crash[in_crash])) if np.any(in_crash) else math.nan
     return Noise(sigma_mps2=sigma, sigma_rest_mps2=sigma_rest, sigma_crash_median_mps2=med,
                  corr_samples=corr, n=n, n_eff=n / corr, method=method)
 

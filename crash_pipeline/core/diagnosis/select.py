@@ -25,6 +25,23 @@ from crash_pipeline.core.effects.base import ENVIRONMENT
 from crash_pipeline.errors import CrashInputError
 
 
+def _first_choice(singles: list[CandidateFit], ic_threshold: float) -> CandidateFit | None:
+    """The first effect of the selection: the best significant plausible single, except that
+    vehicle physics that explains as much (within the IC threshold) goes before a sensor
+    effect. A soft crush onset and a late clock look alike on one pulse; blaming the sensor
+    needs significant evidence (it can still join the selection on top, on its own merit)."""
+    ok = [f for f in singles if f.plausible and f.delta_ic > ic_threshold]
+    if not ok:
+        return None
+    top = ok[0]
+    if not fx.effect(top.effects[0]).is_sensor_effect:
+        return top
+    physical = next((f for f in ok if not fx.effect(f.effects[0]).is_sensor_effect), None)
+    if physical is not None and physical.delta_ic >= top.delta_ic - ic_threshold:
+        return physical
+    return top
+
+
 def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_per_m: float,
              *, candidates: Sequence[str] | None = None, ic_threshold: float = 5.0,
              min_effect_sigma: float = 3.0, z_locate: float = 4.0, domain_end_s: float = 0.4,
@@ -104,7 +121,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     fits_by_set: dict[frozenset, CandidateFit] = {frozenset(): ref}
     for f in singles:
         fits_by_set[frozenset(f.effects)] = f
-    first = next((f for f in singles if f.plausible and f.delta_ic > ic_threshold), None)
+    first = _first_choice(singles, ic_threshold)
     if first is not None:
         selected = [first.effects[0]]
         current = first

@@ -10,12 +10,13 @@ from crash_pipeline.core.effects.rate_damping import RateDamping
 from crash_pipeline.core.effects.rolling_resistance import RollingResistance
 from crash_pipeline.core.effects.second_mass import SecondMass
 from crash_pipeline.core.effects.sensor_lever_arm import SensorLeverArm
+from crash_pipeline.core.effects.soft_onset import SoftOnset
 from crash_pipeline.core.effects.stiffness_hardening import StiffnessHardening
 from crash_pipeline.core.effects.time_offset import TimeOffset
 from crash_pipeline.errors import CrashInputError
 
 CATALOGUE: dict[str, Effect] = {e.name: e for e in (
-    Hysteresis(), StiffnessHardening(), RateDamping(), SecondMass(), AccelBias(),
+    Hysteresis(), StiffnessHardening(), RateDamping(), SoftOnset(), SecondMass(), AccelBias(),
     SensorLeverArm(), TimeOffset(), RollingResistance(), BarrierFriction())}
 
 

@@ -1,0 +1,40 @@
+"""``soft_onset``: the contact force builds up over the first centimetres of crush."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from crash_pipeline.core.effects.base import Effect, ParamSpec, TestScale
+
+
+class SoftOnset(Effect):
+    """The whole contact force (spring and damper) is scaled by s(x) = 3u^2 - 2u^3,
+    u = x / x_on, over the first ``onset_m`` x_on of crush (neutral 0: the Kelvin jump c v0
+    at contact)."""
+
+    name = "soft_onset"
+    physics = ("a soft start of the crush: bumper cover, foam and the gap to the first stiff "
+               "member let the force build up over the first centimetres instead of jumping "
+               "to c v0 at contact")
+    presence = ("onset_m",)
+    baselines = ("kelvin", "planar_contact")
+
+    def specs(self, s: TestScale) -> tuple[ParamSpec, ...]:
+        top = min(0.2, 0.6 * s.max_crush_m)
+        return (ParamSpec("onset_m", 0.0, top, 0.2 * top, 0.0, "m", 0.02),)
+
+    def starts(self, s: TestScale, ring_hz: float) -> list[dict[str, float]]:
+        top = min(0.2, 0.6 * s.max_crush_m)
+        return [{"onset_m": 0.1 * top}, {"onset_m": 0.4 * top}]
+
+    def force_terms(self, params: Mapping[str, float]) -> dict[str, float]:
+        return {"onset_m": float(params["onset_m"])}
+
+    def physics_checks(self, params: Mapping[str, float], s: TestScale
+                       ) -> list[tuple[str, bool]]:
+        if params["onset_m"] >= 0.59 * s.max_crush_m:
+            return [("onset over most of the measured crush: not an onset", True)]
+        return []
+
+    def describe(self, params: Mapping[str, float]) -> str:
+        return f"the force builds up over the first {params['onset_m'] * 100:.1f} cm of crush"
