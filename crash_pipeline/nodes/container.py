@@ -8,9 +8,11 @@ timeouts), so a node's fault still fails the run naming the node; what is given 
 process boundary: a node that crashes the interpreter or blocks the executor takes every node
 with it (``replay`` without ``--composed`` runs one process per node for that isolation).
 
-The executor is a ``SingleThreadedExecutor`` unless asked otherwise: the nodes' callbacks are
-short (the end-of-run work runs on threads of its own), and on two loaded cores the
-multi-threaded one was not faster (``benchmarks/bench_replay.py --composed-executor``).
+The executor is a ``SingleThreadedExecutor`` unless asked otherwise: the callbacks are short
+(the end-of-run work runs on threads of its own) and hold the GIL, so a thread pool only adds
+hand-overs; on the pole sample (two loaded cores, median of 3) the batches streamed through in
+1.9 s with it and in 4.1 s with a ``MultiThreadedExecutor``, the same end-of-run work
+(``benchmarks/bench_replay.py --mode composed --composed-executor multi``).
 """
 
 from __future__ import annotations
