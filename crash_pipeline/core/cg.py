@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from crash_pipeline.core.cfc import cfc_filter
@@ -11,8 +13,14 @@ from crash_pipeline.core.record import CrashTest
 __all__ = ["cg_acceleration", "cg_channel_plan", "raw_longitudinal_accel"]
 
 
-def cg_acceleration(test: CrashTest, cfc: int) -> tuple[np.ndarray, np.ndarray | None, str]:
+def cg_acceleration(test: CrashTest, cfc: int,
+                    filtered: Mapping[str, np.ndarray] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray | None, str]:
     """CFC-filtered body x (and y, if measured) acceleration of the CG, and how it was formed.
+
+    ``filtered``: the test's channels already filtered at this ``cfc``, by channel name
+    (``accel1_x_mps2``, ``gyro_z_radps``, ...; the analysis keeps them), so that they are not
+    filtered again; a channel missing from it is filtered here.
 
     - Two accelerometers at the same place, or placed symmetrically about the CG (r2 = -r1):
       their mean. For a rigid body the rotation terms are linear in r, so the symmetric mean
@@ -24,12 +32,19 @@ def cg_acceleration(test: CrashTest, cfc: int) -> tuple[np.ndarray, np.ndarray |
       asks before non-linear operations (omega² r).
     """
     rate = test.sample_rate_hz
+    done = filtered or {}
+
+    def filt_of(name: str, samples: np.ndarray) -> np.ndarray:
+        # a copy: the result is the caller's to change, the analysis' channels are not
+        return np.array(done[name]) if name in done else cfc_filter(samples, rate, cfc)
+
     axes = [a for a in ("x", "y") if a in test.accel_axes]
     r1 = np.asarray(test.params.sensor1_position_m)
     r2 = np.asarray(test.params.sensor2_position_m)
-    filt = {a: cfc_filter(test.accel(a, 1), rate, cfc) for a in axes}
+    filt = {a: filt_of(f"accel1_{a}_mps2", test.accel(a, 1)) for a in axes}
     if test.accel2_mps2 is not None and (np.allclose(r1, r2) or np.allclose(r1, -r2)):
-        filt = {a: 0.5 * (filt[a] + cfc_filter(test.accel(a, 2), rate, cfc)) for a in axes}
+        filt = {a: 0.5 * (filt[a] + filt_of(f"accel2_{a}_mps2", test.accel(a, 2)))
+                for a in axes}
         source = "mean of accelerometers 1 and 2"
         r = 0.5 * (r1 + r2)
     else:
@@ -37,7 +52,7 @@ def cg_acceleration(test: CrashTest, cfc: int) -> tuple[np.ndarray, np.ndarray |
         r = r1
     if np.any(r[:2] != 0.0):
         if "z" in test.gyro_axes:
-            w = cfc_filter(test.gyro("z"), rate, cfc)
+            w = filt_of("gyro_z_radps", test.gyro("z"))
             rel = lever_arm_acceleration(yaw_only(w), yaw_only(np.gradient(w, test.t_s)), r)
             filt["x"] = filt["x"] - rel[:, 0]
             if "y" in filt:

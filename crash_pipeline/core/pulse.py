@@ -166,11 +166,19 @@ def fit_gaussian_sum(
     hi = np.tile([np.inf, 1.1, 2.0], n_terms)
     p0 = np.clip(p0, lo + 1e-12 * (np.isfinite(lo)), hi - 1e-12 * np.isfinite(hi))
 
+    # the solver asks for the Jacobian at the point whose residual it has just evaluated: keep
+    # the terms of the last point (the exponentials are most of the cost of both)
+    last: list = [None, None]
+
     def model_terms(p: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        key = p.tobytes()
+        if last[0] == key:
+            return last[1]
         a, b, c = p[0::3], p[1::3], p[2::3]
         z = (tau[:, None] - b) / c
         e = np.exp(-z * z)
-        return a, c, z, e
+        last[0], last[1] = key, (a.copy(), c.copy(), z, e)
+        return last[1]
 
     def fun(p: NDArray[np.float64]) -> NDArray[np.float64]:
         a, _, _, e = model_terms(p)

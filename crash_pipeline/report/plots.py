@@ -1,19 +1,27 @@
-"""The analysis plots (matplotlib, no display needed). Times are in ms from contact."""
+"""The analysis plots (matplotlib, no display needed). Times are in ms from contact.
+
+Each figure is one function of what it shows, so :func:`write_plots` can draw them in worker
+processes (``workers`` > 1, or the task graph of ``analyze``); matplotlib is imported where a
+figure is drawn, so a process that only hands the figures out does not load it.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")  # headless: no display on test machines or in CI
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from crash_pipeline.core.spectra import amplitude_spectrum  # noqa: E402
-from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G  # noqa: E402
-from crash_pipeline.report.severity_plots import plot_severity  # noqa: E402
-from crash_pipeline.workflow.analysis import Analysis  # noqa: E402
+from crash_pipeline.core.spectra import amplitude_spectrum
+from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
+from crash_pipeline.report.severity_plots import (
+    plot_asi,
+    plot_head_path,
+    pyplot,
+    severity_curves,
+)
+from crash_pipeline.workflow.analysis import Analysis, cg_accel
+from crash_pipeline.workflow.parallel import PRELOAD, PRELOAD_PLOTS, Ref, TaskGraph
 
 DPI = 110
 
@@ -27,12 +35,13 @@ def _window(a: Analysis, before_s: float = 0.01) -> tuple[np.ndarray, np.ndarray
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    pyplot().close(fig)
     return path
 
 
 def plot_raw_vs_filtered(a: Analysis, path: Path) -> Path:
     """Raw vs CFC 60 / CFC 180 per measured axis (seed Figs. 4.1-4.3, 4.17-4.26)."""
+    plt = pyplot()
     t_ms, sel = _window(a)
     axes = a.test.accel_axes
     fig, axs = plt.subplots(len(axes), 1, figsize=(9, 2.6 * len(axes)), sharex=True,
@@ -52,6 +61,7 @@ def plot_raw_vs_filtered(a: Analysis, path: Path) -> Path:
 
 def plot_spectra(a: Analysis, path: Path) -> Path:
     """Amplitude spectra of raw and CFC 180 channels over the event (seed Figs. 4.10-4.15)."""
+    plt = pyplot()
     axes = a.test.accel_axes
     t0, t1 = a.contact_time_s, a.contact_time_s + a.config.event_window_s
     fig, axs = plt.subplots(len(axes), 1, figsize=(9, 2.4 * len(axes)), sharex=True,
@@ -75,6 +85,7 @@ def plot_spectra(a: Analysis, path: Path) -> Path:
 
 def plot_kinematics(a: Analysis, path: Path) -> Path:
     """Acceleration, velocity and dynamic crush with maximum crush marked (seed Fig. 4.31)."""
+    plt = pyplot()
     t_ms, sel = _window(a)
     k = a.kinematics
     acc = a.accel_x_cg_mps2
@@ -102,6 +113,7 @@ def plot_global(a: Analysis, path: Path) -> Path | None:
     """Yaw angle and the global-frame path (seed ch. 5.1.1, 6.4)."""
     if a.yaw_rad is None:
         return None
+    plt = pyplot()
     t_ms, sel = _window(a)
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
     axs[0].plot(t_ms[sel], np.degrees(a.yaw_rad[sel]), "C4")
@@ -123,6 +135,7 @@ def plot_global(a: Analysis, path: Path) -> Path | None:
 
 def plot_pulse_fits(a: Analysis, path: Path) -> Path:
     """Seed 4.2.3: Gaussian-sum and polynomial approximations of the raw pulse."""
+    plt = pyplot()
     t_ms, sel = _window(a)
     fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     axs[0].plot(t_ms[sel], a.accel_x_raw_mps2[sel] / G, color="0.75", lw=0.6, label="raw")
@@ -151,10 +164,9 @@ def plot_pulse_fits(a: Analysis, path: Path) -> Path:
 
 def plot_models(a: Analysis, models, path: Path) -> Path:
     """Model vs recording: acceleration, velocity, crush for each 1D method (seed Figs. 6.x)."""
+    plt = pyplot()
     t_ms, sel = _window(a, before_s=0.0)
-    from crash_pipeline.core.cg import cg_acceleration
-
-    ax60, _, _ = cg_acceleration(a.test, a.config.total_vehicle_cfc)
+    ax60, _, _ = cg_accel(a, a.config.total_vehicle_cfc)
     k = a.kinematics
     fig, axs = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     axs[0].plot(t_ms[sel], ax60[sel] / G, "k", lw=1.0,
@@ -179,16 +191,32 @@ def plot_models(a: Analysis, models, path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_diagnosis(diagnosis, folder: Path) -> list[Path]:
-    """Residual with the mismatch windows marked; baseline vs extended model vs data."""
+def diagnosis_figure_data(diagnosis) -> tuple[dict[str, Any], str]:
+    """What the diagnosis figures show: ``diagnosis_plot_data`` and the label of the final
+    model (plain data, for a worker process)."""
     from crash_pipeline.workflow.diagnose import diagnosis_plot_data
 
     pd = diagnosis_plot_data(diagnosis)
-    res, ev = pd["residual"], pd["event"]
-    label = ev["final_label"] if diagnosis.result.selected else "(nothing selected)"
+    label = pd["event"]["final_label"] if diagnosis.result.selected else "(nothing selected)"
+    return pd, label
+
+
+def _n_channels(pd: dict[str, Any]) -> int:
+    res = pd["residual"]
+    return max(1, len(res["baseline_g"]) // np.asarray(res["t_s"]).size)  # planar: x and y
+
+
+def _baseline_name(n_ch: int) -> str:
+    return "planar contact baseline" if n_ch > 1 else "Kelvin baseline"
+
+
+def plot_diagnosis_residual(pd: dict[str, Any], label: str, path: Path) -> Path:
+    """Residual of the baseline and of the extended model, mismatch windows shaded."""
+    plt = pyplot()
+    res = pd["residual"]
     t = np.asarray(res["t_s"]) * 1e3
-    n_ch = max(1, len(res["baseline_g"]) // t.size)   # the planar baseline stacks x and y
-    base_name = "planar contact baseline" if n_ch > 1 else "Kelvin baseline"
+    n_ch = _n_channels(pd)
+    base_name = _baseline_name(n_ch)
     fig, axs = plt.subplots(n_ch, 1, figsize=(9, 3.8 * n_ch), sharex=True, squeeze=False)
     for i, ax in enumerate(axs[:, 0]):
         s = slice(i * t.size, (i + 1) * t.size)
@@ -209,7 +237,15 @@ def plot_diagnosis(diagnosis, folder: Path) -> list[Path]:
         ax.legend(fontsize=8, loc="lower right")
     axs[-1, 0].set_xlabel("time from contact [ms]")
     axs[0, 0].set_title("where the model fails (shaded: mismatch windows)")
-    out = [_save(fig, folder / "diagnosis_residual.png")]
+    return _save(fig, path)
+
+
+def plot_diagnosis_fit(pd: dict[str, Any], label: str, path: Path) -> Path:
+    """Before / after: the record, the baseline and the model with the missing physics."""
+    plt = pyplot()
+    ev = pd["event"]
+    n_ch = _n_channels(pd)
+    base_name = _baseline_name(n_ch)
     fig, axs = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
     te = np.asarray(ev["t_s"]) * 1e3
     labels = (("accel", "accel x, CFC 60 [g]"), ("velocity", "velocity [m/s]"),
@@ -228,20 +264,70 @@ def plot_diagnosis(diagnosis, folder: Path) -> list[Path]:
     axs[0].legend(fontsize=8)
     axs[-1].set_xlabel("time from contact [ms]")
     axs[0].set_title("before / after: the baseline and the model with the missing physics")
-    out.append(_save(fig, folder / "diagnosis_fit.png"))
-    return out
+    return _save(fig, path)
 
 
-def write_plots(a: Analysis, folder: Path, models=None, diagnosis=None) -> list[Path]:
-    """All analysis plots into ``folder``; returns the files written."""
-    out = [plot_raw_vs_filtered(a, folder / "raw_vs_cfc.png"),
-           plot_spectra(a, folder / "spectra.png"),
-           plot_kinematics(a, folder / "kinematics.png"),
-           plot_global(a, folder / "global_frame.png"),
-           plot_pulse_fits(a, folder / "pulse_fits.png")]
-    out += plot_severity(a, folder)
+def plot_diagnosis(diagnosis, folder: Path) -> list[Path]:
+    """Residual with the mismatch windows marked; baseline vs extended model vs data."""
+    pd, label = diagnosis_figure_data(diagnosis)
+    return [plot_diagnosis_residual(pd, label, folder / "diagnosis_residual.png"),
+            plot_diagnosis_fit(pd, label, folder / "diagnosis_fit.png")]
+
+
+#: task priorities (higher starts first); the diagnosis figures end the longest path of analyze
+PRIORITY = {"diagnosis": 90.0, "models": 45.0, "pulse_fits": 44.0, "spectra": 40.0}
+
+
+def add_plot_tasks(graph: TaskGraph, a: Analysis, folder: Path, models: Any = None,
+                   diagnosis: Any = None, *, full: Any = None) -> list[Ref]:
+    """Add every figure of :func:`write_plots` to ``graph``, in its order; returns the tasks
+    (each gives the file written, or None). ``models``, ``diagnosis`` and ``full`` (the analysis
+    with its pulse fits; default ``a``) may be values or tasks of ``graph``: the figures that
+    need only ``a`` start at once."""
+    full = a if full is None else full
+    pr = PRIORITY
+    refs = [graph.add("plot:raw_vs_cfc", plot_raw_vs_filtered, a, folder / "raw_vs_cfc.png",
+                      priority=39.0),
+            graph.add("plot:spectra", plot_spectra, a, folder / "spectra.png",
+                      priority=pr["spectra"]),
+            graph.add("plot:kinematics", plot_kinematics, a, folder / "kinematics.png",
+                      priority=30.0),
+            graph.add("plot:global_frame", plot_global, a, folder / "global_frame.png",
+                      priority=30.0),
+            graph.add("plot:pulse_fits", plot_pulse_fits, full, folder / "pulse_fits.png",
+                      priority=pr["pulse_fits"])]
+    curves = graph.add_local("severity_curves", severity_curves, a)
+    refs += [graph.add("plot:severity_asi", plot_asi, a, folder / "severity_asi.png", curves,
+                       priority=30.0),
+             graph.add("plot:severity_head_path", plot_head_path, a,
+                       folder / "severity_head_path.png", curves, priority=30.0)]
     if models is not None:
-        out.append(plot_models(a, models, folder / "models.png"))
+        refs.append(graph.add("plot:models", plot_models, a, models, folder / "models.png",
+                              priority=pr["models"]))
     if diagnosis is not None:
-        out += plot_diagnosis(diagnosis, folder)
-    return [p for p in out if p is not None]
+        data = graph.add_local("diagnosis_figure_data", diagnosis_figure_data, diagnosis)
+        refs += [graph.add("plot:diagnosis_residual", _with_data, plot_diagnosis_residual, data,
+                           folder / "diagnosis_residual.png", priority=pr["diagnosis"]),
+                 graph.add("plot:diagnosis_fit", _with_data, plot_diagnosis_fit, data,
+                           folder / "diagnosis_fit.png", priority=pr["diagnosis"])]
+    return refs
+
+
+def _with_data(plot, data: tuple[dict[str, Any], str], path: Path) -> Path:
+    return plot(*data, path)
+
+
+def write_plots(a: Analysis, folder: Path, models=None, diagnosis=None, *,
+                workers: int | None = 1, graph: TaskGraph | None = None,
+                full: Any = None) -> list[Path]:
+    """All analysis plots into ``folder``; returns the files written.
+
+    ``workers`` > 1 (``None``: one per CPU) draws them in that many worker processes. ``graph``:
+    add them to a running task graph instead; ``models``, ``diagnosis`` and ``full`` may then be
+    its tasks (see :func:`add_plot_tasks`). The files are the same either way.
+    """
+    if graph is None:
+        with TaskGraph(workers, preload=PRELOAD + PRELOAD_PLOTS) as own:
+            return write_plots(a, folder, models, diagnosis, graph=own, full=full)
+    refs = add_plot_tasks(graph, a, folder, models, diagnosis, full=full)
+    return [p for p in graph.results(refs) if p is not None]

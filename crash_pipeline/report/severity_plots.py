@@ -9,15 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")  # headless: no display on test machines or in CI
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from crash_pipeline.core.cg import cg_acceleration  # noqa: E402
-from crash_pipeline.core.severity import (  # noqa: E402
+from crash_pipeline.core.severity import (
     FLAIL_X_M,
     FLAIL_Y_M,
     LEVEL_ASI_LIMITS,
@@ -26,9 +22,20 @@ from crash_pipeline.core.severity import (  # noqa: E402
     asi,
     thiv,
 )
-from crash_pipeline.workflow.analysis import Analysis  # noqa: E402
+from crash_pipeline.workflow.analysis import Analysis, cg_accel
 
 DPI = 110
+
+
+def pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` on the headless Agg backend (no display on test machines or in
+    CI), imported on the first figure: a process that draws none does not load it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 @dataclass(frozen=True)
@@ -44,7 +51,7 @@ def severity_curves(a: Analysis) -> SeverityCurves:
     """ASI (2010 and 1998) and THIV with the inputs of the report's severity section."""
     test = a.test
     cfc = a.config.integration_cfc
-    ax, ay, _ = cg_acceleration(test, cfc)
+    ax, ay, _ = cg_accel(a, cfc)
     if ay is None:
         ay = np.zeros_like(ax)
     az = a.filtered[cfc].get("accel1_z_mps2") if "z" in test.accel_axes else None
@@ -61,12 +68,13 @@ def severity_curves(a: Analysis) -> SeverityCurves:
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    pyplot().close(fig)
     return path
 
 
 def plot_asi(a: Analysis, path: Path, curves: SeverityCurves | None = None) -> Path:
     """ASI(t), 2010 form solid and 1998 form dashed, maximum marked, level limits drawn."""
+    plt = pyplot()
     c = curves or severity_curves(a)
     a10, a98 = c.asi_2010, c.asi_1998
     t_ms = a10.t_s * 1e3
@@ -93,6 +101,7 @@ def plot_asi(a: Analysis, path: Path, curves: SeverityCurves | None = None) -> P
 
 def plot_head_path(a: Analysis, path: Path, curves: SeverityCurves | None = None) -> Path:
     """The theoretical head's path in the vehicle frame within the flail space box."""
+    plt = pyplot()
     th = (curves or severity_curves(a)).thiv
     q = th.head_path_m
     fig, ax = plt.subplots(figsize=(7, 5.2))

@@ -8,6 +8,7 @@ both the offline ``analyze`` command and the node pipeline call, so their number
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -36,9 +37,12 @@ from crash_pipeline.workflow.checks import (
 )
 from crash_pipeline.workflow.config import AnalysisConfig, load_config
 
-__all__ = ["Analysis", "AnalysisConfig", "add_pulse_fits", "analyze_signals",
-           "cg_acceleration", "cg_channel_plan", "kinematics_summary", "load_config",
-           "raw_longitudinal_accel"]
+__all__ = ["Analysis", "AnalysisConfig", "PulseFits", "add_pulse_fits", "analyze_signals",
+           "cg_accel", "cg_acceleration", "cg_channel_plan", "kinematics_summary", "load_config",
+           "pulse_fit_results", "raw_longitudinal_accel", "with_pulse_fits"]
+
+#: what :func:`pulse_fit_results` gives: figures, fitted pulses and their crush, by fit name
+PulseFits = tuple[dict[str, dict[str, float]], dict[str, np.ndarray], dict[str, np.ndarray]]
 
 
 @dataclass
@@ -63,6 +67,15 @@ class Analysis:
     pulse_fit_crush_m: dict[str, np.ndarray]
     esw_g: float
     notes: list[str] = field(default_factory=list)
+    #: cg_acceleration of the test per CFC class (both classes of the config), made once
+    cg_mps2: dict[int, tuple[np.ndarray, np.ndarray | None, str]] = field(default_factory=dict)
+
+
+def cg_accel(a: Analysis, cfc: int) -> tuple[np.ndarray, np.ndarray | None, str]:
+    """:func:`cg_acceleration` of the analysed test at ``cfc``: the one the analysis made, else
+    from its filtered channels (the arrays are shared: do not change them)."""
+    got = a.cg_mps2.get(cfc)
+    return got if got is not None else cg_acceleration(a.test, cfc, a.filtered.get(cfc))
 
 
 def analyze_signals(test: CrashTest, config: AnalysisConfig | None = None, *,
@@ -91,7 +104,9 @@ def analyze_signals(test: CrashTest, config: AnalysisConfig | None = None, *,
         warnings.warn(f"{test.source}: {w.message}", CFCWarning, stacklevel=2)
 
     ax_raw = raw_longitudinal_accel(test)
-    ax, ay, accel_source = cg_acceleration(test, config.integration_cfc)
+    # from the channels just filtered: each is filtered once per class
+    cg = {cfc: cg_acceleration(test, cfc, filtered[cfc]) for cfc in filtered}
+    ax, ay, accel_source = cg[config.integration_cfc]
     if test.params.contact_time_s is not None:
         contact, contact_source = float(test.params.contact_time_s), "parameter contact_time_s"
     else:
@@ -138,14 +153,26 @@ def analyze_signals(test: CrashTest, config: AnalysisConfig | None = None, *,
                     filtered=filtered,
                     kinematics=k, yaw_rad=yaw, planar=planar, pulse_fits=fits,
                     pulse_fit_curves=curves, pulse_fit_crush_m=crushes, esw_g=esw,
-                    notes=notes)
+                    notes=notes, cg_mps2=cg)
+
+
+def pulse_fit_results(a: Analysis) -> PulseFits:
+    """The pulse approximations of an analysis made with ``pulse_fits=False``."""
+    return _pulse_fits(a.test, a.accel_x_raw_mps2, a.contact_time_s, a.impact_speed_mps,
+                       a.kinematics, a.config)
 
 
 def add_pulse_fits(a: Analysis) -> Analysis:
     """Complete an analysis made with ``pulse_fits=False`` (same numbers as in one go)."""
-    a.pulse_fits, a.pulse_fit_curves, a.pulse_fit_crush_m = _pulse_fits(
-        a.test, a.accel_x_raw_mps2, a.contact_time_s, a.impact_speed_mps, a.kinematics, a.config)
+    a.pulse_fits, a.pulse_fit_curves, a.pulse_fit_crush_m = pulse_fit_results(a)
     return a
+
+
+def with_pulse_fits(a: Analysis, fits: PulseFits) -> Analysis:
+    """A copy of ``a`` holding the pulse approximations ``fits`` (``a`` is left as it is: it
+    may be on its way to a worker)."""
+    return dataclasses.replace(a, pulse_fits=fits[0], pulse_fit_curves=fits[1],
+                               pulse_fit_crush_m=fits[2])
 
 
 def _pulse_fits(test: CrashTest, ax_raw: np.ndarray, contact: float, v0: float,

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 
 from crash_pipeline.core import identification as ident
-from crash_pipeline.core.cg import cg_acceleration
 from crash_pipeline.core.metrics import Comparison, compare
 from crash_pipeline.core.models import Kelvin1D, KelvinPlanar, ModelResponse
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2
-from crash_pipeline.workflow.analysis import Analysis
+from crash_pipeline.workflow.analysis import Analysis, cg_accel
+from crash_pipeline.workflow.parallel import Ref, TaskGraph
 
 #: report.json model name per identification method (``kelvin`` = the recommended one).
 MODEL_NAMES = {"output_error": "kelvin", "ls": "kelvin_ls", "tls": "kelvin_tls"}
@@ -91,7 +91,7 @@ def fit_kelvin(a: Analysis, method: str) -> ModelResult:
         response = Kelvin1D(max(k, 1e-9), max(c, 0.0), m).simulate(tw, v0)
         notes.append(f"identified k = {k:.4g}, c = {c:.4g}: not a physical Kelvin element; "
                      "scores are for k, c clipped at 0")
-    ax60, _, _ = cg_acceleration(a.test, a.config.total_vehicle_cfc)
+    ax60, _, _ = cg_accel(a, a.config.total_vehicle_cfc)
     comparison = compare(a.test.sample_rate_hz,
                          model_accel_mps2=response.accel_mps2, data_accel_mps2=ax60[window],
                          model_vel_mps=response.velocity_mps,
@@ -109,7 +109,7 @@ def fit_planar(a: Analysis) -> PlanarResult | None:
         return None
     t_rel, window = _event(a)
     cfc = a.config.integration_cfc
-    ax, ay, _ = cg_acceleration(test, cfc)
+    ax, ay, _ = cg_accel(a, cfc)
     yaw_rate = a.filtered[cfc]["gyro_z_radps"]
     angle = math.radians(test.params.impact_angle_deg)
     m = test.params.vehicle_mass_kg
@@ -122,7 +122,7 @@ def fit_planar(a: Analysis) -> PlanarResult | None:
                          p.get("k_y_n_per_m", 0.0), p.get("c_y_ns_per_m", 0.0), m)
     tw = t_rel[window]
     resp = model.simulate(tw, a.impact_speed_mps, angle, yaw_rate_radps=yaw_rate[window])
-    ax60, ay60, _ = cg_acceleration(test, a.config.total_vehicle_cfc)
+    ax60, ay60, _ = cg_accel(a, a.config.total_vehicle_cfc)
     from crash_pipeline.core.iso18571 import iso18571_rating
     from crash_pipeline.core.metrics import rmse
 
@@ -144,7 +144,7 @@ def fit_spatial(a: Analysis) -> ident.MultiAxisIdentification:
     test = a.test
     t_rel, _ = _event(a)
     cfc = a.config.integration_cfc
-    ax, ay, _ = cg_acceleration(test, cfc)
+    ax, ay, _ = cg_accel(a, cfc)
     az = a.filtered[cfc].get("accel1_z_mps2")
     cols = [ax, ay if ay is not None else np.zeros_like(ax),
             az if az is not None else np.zeros_like(ax)]
@@ -157,12 +157,48 @@ def fit_spatial(a: Analysis) -> ident.MultiAxisIdentification:
                                  accel_axes=test.accel_axes)
 
 
-def fit_models(a: Analysis, methods: tuple[str, ...] = ("output_error", "ls", "tls"), *,
-               done: dict[str, ModelResult] | None = None) -> Models:
-    """All models of one test (``done``: 1D fits already made, by report name)."""
+#: task priorities (higher starts first): the slowest fits first, so that the short ones fill in
+PRIORITY = {"spatial": 80.0, "planar": 70.0, "output_error": 55.0, "ls": 50.0, "tls": 50.0}
+
+
+def kelvin_task(method: str) -> str:
+    """The task name of the 1D fit by ``method`` in :func:`add_model_tasks`."""
+    return f"kelvin:{method}"
+
+
+def _models(kelvin: dict[str, ModelResult], planar: PlanarResult | None,
+            spatial: ident.MultiAxisIdentification | None) -> Models:
+    return Models(kelvin=kelvin, planar=planar, spatial=spatial)
+
+
+def add_model_tasks(graph: TaskGraph, a: Analysis,
+                    methods: tuple[str, ...] = ("output_error", "ls", "tls"), *,
+                    done: dict[str, ModelResult] | None = None,
+                    priority: dict[str, float] | None = None) -> Ref:
+    """Add the fits of :func:`fit_models` to ``graph`` (each its own task, in the serial order
+    1D methods, planar, 3D); returns the task that assembles :class:`Models`. ``priority``
+    overrides :data:`PRIORITY` (by method, ``planar`` or ``spatial``)."""
     done = done or {}
-    kelvin = {MODEL_NAMES[m]: done.get(MODEL_NAMES[m]) or fit_kelvin(a, m) for m in methods}
-    return Models(kelvin=kelvin, planar=fit_planar(a), spatial=fit_spatial(a))
+    prio = {**PRIORITY, **(priority or {})}
+    kelvin: dict[str, Any] = {}
+    for m in methods:
+        name = MODEL_NAMES[m]
+        kelvin[name] = done.get(name) or graph.add(kelvin_task(m), fit_kelvin, a, m,
+                                                   priority=prio.get(m, 50.0))
+    planar = graph.add("planar", fit_planar, a, priority=prio["planar"])
+    spatial = graph.add("spatial", fit_spatial, a, priority=prio["spatial"])
+    return graph.add_local("models", _models, kelvin, planar, spatial)
+
+
+def fit_models(a: Analysis, methods: tuple[str, ...] = ("output_error", "ls", "tls"), *,
+               done: dict[str, ModelResult] | None = None, workers: int | None = 1) -> Models:
+    """All models of one test (``done``: 1D fits already made, by report name).
+
+    ``workers`` > 1 (``None``: one per CPU) runs the fits in that many worker processes; the
+    results are the same bit for bit.
+    """
+    with TaskGraph(workers) as graph:
+        return graph.result(add_model_tasks(graph, a, methods, done=done))
 
 
 def _ci(result: ident.Identification) -> dict[str, list[float]]:
