@@ -27,8 +27,6 @@ FS = 10_000.0
 # relative tolerances of the brief: the two implementations differ in their numerics only
 TOL = {"asi_2010": 0.01, "asi_1998": 0.01, "thiv_kmh": 0.03, "phd_g": 0.05}
 BENCH_CASES = ((1, 0), (1, 2))  # oblique_case(seed, index): ASI about 1.0 and 1.6
-# three analyses in the module fixture take minutes on a loaded 2-core machine, not seconds
-pytestmark = pytest.mark.timeout(900)
 
 
 # ------------------------------------------------------------- the check on closed forms
@@ -151,15 +149,19 @@ def _truth(bag: Path) -> dict[str, Any] | None:
 
 @pytest.fixture(scope="module")
 def cases(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict[str, Any]]:
-    from crash_pipeline.workflow.analyze import analyze_test
+    from crash_pipeline import read_test
+    from crash_pipeline.report.document import severity_section
+    from crash_pipeline.workflow.analysis import analyze_signals, load_config
 
     out = tmp_path_factory.mktemp("severity_bench")
     bags = [BAGS / "oblique_104kmh_20deg"]
     bags += suites.write_suite([suites.oblique_case(s, i) for s, i in BENCH_CASES], out)
     got = {}
+    cfg = load_config(None)
     for bag in bags:
-        res = analyze_test(bag, diagnose=False)
-        got[bag.name] = {"report": res.report["severity"], "check": _of(_channels(res.analysis)),
+        # the report's own severity section, without the model fits analyze adds to it
+        a = analyze_signals(read_test(bag, window=cfg.event_window()), cfg, pulse_fits=False)
+        got[bag.name] = {"report": severity_section(a), "check": _of(_channels(a)),
                          "truth": _truth(Path(bag))}
     return got
 
