@@ -250,7 +250,8 @@ def test_diagnosis_node_diagnoses_like_analyze(harness, pole):
     h.spin_until(lambda: len(summ) == 1, timeout_s=180, what="summary")
     got = json.loads(summ[0].report_json)["diagnosis"]
     assert got == expected
-    assert got["selected"] == ["stiffness_hardening", "hysteresis"]
+    # the pole's built-in physics (the order is the diagnosis' own ranking, checked above)
+    assert set(got["selected"]) == {"stiffness_hardening", "hysteresis"}
 
 
 def test_recorder_writes_what_it_receives(harness, tmp_path):
