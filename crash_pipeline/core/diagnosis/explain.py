@@ -89,7 +89,14 @@ def explain(res: DiagnosisResult, before: Mapping[str, float], after: Mapping[st
                          "these channels (contact switch, film, mounting) decides.")
     else:
         best = res.candidates[0] if res.candidates else None
-        if best is not None:
+        thr = res.settings.get("ic_threshold", 5.0)
+        if (best is not None and best.plausible and best.delta_ic > thr
+                and fx.effect(best.name).is_sensor_effect):
+            parts.append(f"{best.name} scores Delta IC = {best.delta_ic:.1f} but vehicle "
+                         "physics explains nearly as much without reaching significance "
+                         "itself: the record cannot tell a sensor fault from the car here, so "
+                         "neither is named. The baseline is kept.")
+        elif best is not None:
             parts.append(f"No catalogue effect pays for its parameters: the best, {best.name}, "
                          f"scores Delta IC = {best.delta_ic:.1f} "
                          f"(threshold {res.settings['ic_threshold']:g})"
@@ -104,7 +111,8 @@ def explain(res: DiagnosisResult, before: Mapping[str, float], after: Mapping[st
 
 def _rival(res: DiagnosisResult) -> CandidateFit | None:
     """A sensor effect within the IC threshold of the first selected vehicle effect."""
-    first = next((c for c in res.candidates if c.effects and c.effects[0] == res.selected[0]),
+    crash = [e for e in res.selected if fx.effect(e).kind != ENVIRONMENT]
+    first = next((c for c in res.candidates if crash and c.effects and c.effects[0] == crash[0]),
                  None)
     if first is None or fx.effect(first.name).is_sensor_effect:
         return None

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -25,21 +25,26 @@ from crash_pipeline.core.effects.base import ENVIRONMENT
 from crash_pipeline.errors import CrashInputError
 
 
-def _first_choice(singles: list[CandidateFit], ic_threshold: float) -> CandidateFit | None:
-    """The first effect of the selection: the best significant plausible single, except that
-    vehicle physics that explains as much (within the IC threshold) goes before a sensor
-    effect. A soft crush onset and a late clock look alike on one pulse; blaming the sensor
-    needs significant evidence (it can still join the selection on top, on its own merit)."""
-    ok = [f for f in singles if f.plausible and f.delta_ic > ic_threshold]
-    if not ok:
-        return None
-    top = ok[0]
-    if not fx.effect(top.effects[0]).is_sensor_effect:
+def _preferred(fits: list[CandidateFit], ic_threshold: float,
+               added: Callable[[CandidateFit], str]) -> CandidateFit | None:
+    """The best significant fit of ``fits`` (plausible ones, best first), except that vehicle
+    physics goes before a sensor effect that is better by less than the IC threshold. When
+    that vehicle physics is not significant itself, nothing is: the record cannot tell the
+    two apart. A soft crush onset and a late clock look alike on one pulse; blaming the
+    sensor needs significant evidence (docs/method.md, Select)."""
+    top = next((f for f in fits if f.delta_ic > ic_threshold), None)
+    if top is None or not fx.effect(added(top)).is_sensor_effect:
         return top
-    physical = next((f for f in ok if not fx.effect(f.effects[0]).is_sensor_effect), None)
+    physical = next((f for f in fits if not fx.effect(added(f)).is_sensor_effect), None)
     if physical is not None and physical.delta_ic >= top.delta_ic - ic_threshold:
-        return physical
+        return physical if physical.delta_ic > ic_threshold else None
     return top
+
+
+def _first_choice(singles: list[CandidateFit], ic_threshold: float) -> CandidateFit | None:
+    """The first effect of the selection: the preferred significant plausible single."""
+    return _preferred([f for f in singles if f.plausible], ic_threshold,
+                      lambda f: f.effects[0])
 
 
 def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_per_m: float,
@@ -126,9 +131,14 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
         selected = [first.effects[0]]
         current = first
         while len(selected) < max_effects:
-            best_add = None
-            runners = [f for f in singles if f.effects[0] not in selected and f.plausible
-                       and f.delta_ic > ic_threshold][:max_joint]
+            passing: list[CandidateFit] = []
+            eligible = [f for f in singles if f.effects[0] not in selected and f.plausible
+                        and f.delta_ic > ic_threshold]
+            runners = eligible[:max_joint]
+            if any(fx.effect(f.effects[0]).is_sensor_effect for f in runners):
+                # a sensor effect is tried only next to the best vehicle physics left
+                runners += [f for f in eligible[max_joint:]
+                            if not fx.effect(f.effects[0]).is_sensor_effect][:1]
             for f in runners:
                 nm = f.effects[0]
                 names = tuple(selected) + (nm,)
@@ -150,9 +160,11 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
                 needed = all(j.delta_ic - fits_by_set.get(frozenset(set(names) - {e}), ref)
                              .delta_ic > ic_threshold for e in names
                              if frozenset(set(names) - {e}) in fits_by_set)
-                if j.plausible and gain > ic_threshold and needed and share >= min_share and (
-                        best_add is None or j.delta_ic > best_add.delta_ic):
-                    best_add = j
+                if j.plausible and gain > ic_threshold and needed and share >= min_share:
+                    passing.append(j)
+            # the same rule as for the first: vehicle physics before an equally good sensor
+            best_add = _preferred(sorted(passing, key=lambda f: -f.delta_ic), ic_threshold,
+                                  lambda f: f.effects[-1])
             if best_add is None:
                 break
             selected = list(best_add.effects)
