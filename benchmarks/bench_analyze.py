@@ -5,11 +5,14 @@ the imports. The serial run (``workers=1``: every part one after the other in on
 way ``analyze`` ran before it had workers) is the baseline; the parallel run uses one worker
 per CPU (or ``--workers``). Both write the same files (test/workflow/test_analyze_parallel.py).
 
-Per phase: serial = the time the phase took; parallel = the CPU-bound time of its tasks in the
+Per phase: serial = the time the phase took; parallel = the wall time its tasks ran in the
 workers ("busy", they overlap) and when its last task finished ("done at", s from the start of
-``analyze_bag``). Runs alternate serial / parallel and the medians are printed. Figures are
-measured in this run on this machine; no goal is asserted. On a machine that others load, the
-parallel gain shrinks (the workers wait for cores): say so when quoting the figures.
+``analyze_bag``); "(CPU)" is the CPU time of those tasks: where it is well below the wall time,
+the process waited for a core that others used. Runs alternate serial / parallel and the
+medians are printed. Figures are measured in this run on this machine; no goal is asserted. On
+a machine that others load, the parallel gain shrinks or turns into a loss (the workers share
+the free cores, and the forkserver's imports cost a core's time too): quote the load with the
+figures.
 
     python benchmarks/bench_analyze.py [--bags pole_35kmh oblique_104kmh_20deg] [--repeat 1]
 """
@@ -48,11 +51,13 @@ def child(bag: Path, workers: int) -> dict:
     phases = {"imports (command)": t_import, "imports + read": marks["read"],
               "signals": marks["signals"] - marks["read"]}
     done_at = {"imports + read": marks["read"], "signals": marks["signals"]}
+    cpu = {}
     for phase, prefixes in PHASES.items():
         mine = [t for n, t in tasks.items() if n.startswith(prefixes)]
         phases[phase] = sum(t.run_s for t in mine)
+        cpu[phase] = sum(t.cpu_s for t in mine)
         done_at[phase] = max((t.finished_s for t in mine), default=0.0)
-    return {"workers": timings["workers"], "phases": phases, "done_at": done_at,
+    return {"workers": timings["workers"], "phases": phases, "done_at": done_at, "cpu": cpu,
             "analyze_bag_s": timings["total_s"], "process_s": time.perf_counter() - t0}
 
 
@@ -78,19 +83,26 @@ def _median(runs: list[dict], *keys: str) -> float:
 def report(name: str, serial: list[dict], parallel: list[dict]) -> None:
     w = parallel[0]["workers"]
     print(f"\n{name}: serial (workers=1) vs {w} workers, median of {len(serial)} run(s) each")
-    print(f"  {'phase':28s} {'serial [s]':>10s} {'busy [s]':>10s} {'done at [s]':>12s}")
+    print(f"  {'phase':26s} {'serial [s]':>10s} {'(CPU)':>7s} {'busy [s]':>10s} {'(CPU)':>7s} "
+          f"{'done at [s]':>12s}")
     for phase in serial[0]["phases"]:
         if phase == "imports (command)":
             continue
         s = _median(serial, "phases", phase)
         b = _median(parallel, "phases", phase)
         d = _median(parallel, "done_at", phase)
-        print(f"  {phase:28s} {s:10.2f} {b:10.2f} {d:12.2f}")
+        if phase in serial[0]["cpu"]:
+            sc = f"{_median(serial, 'cpu', phase):7.2f}"
+            pc = f"{_median(parallel, 'cpu', phase):7.2f}"
+        else:
+            sc = pc = f"{'':7s}"
+        print(f"  {phase:26s} {s:10.2f} {sc} {b:10.2f} {pc} {d:12.2f}")
     s_tot, p_tot = _median(serial, "analyze_bag_s"), _median(parallel, "analyze_bag_s")
     s_cmd, p_cmd = _median(serial, "command_s"), _median(parallel, "command_s")
-    print(f"  {'analyze_bag (all phases)':28s} {s_tot:10.2f} {'':10s} {p_tot:12.2f}   "
+    pad = " " * 27
+    print(f"  {'analyze_bag (all phases)':26s} {s_tot:10.2f}{pad}{p_tot:12.2f}   "
           f"x{s_tot / p_tot:.2f}")
-    print(f"  {'command (fresh process)':28s} {s_cmd:10.2f} {'':10s} {p_cmd:12.2f}   "
+    print(f"  {'command (fresh process)':26s} {s_cmd:10.2f}{pad}{p_cmd:12.2f}   "
           f"x{s_cmd / p_cmd:.2f}")
 
 
@@ -99,7 +111,8 @@ def main() -> int:
         print(json.dumps(child(Path(sys.argv[2]), int(sys.argv[3]))))
         return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--bags", nargs="+", default=["pole_35kmh", "oblique_104kmh_20deg"])
+    ap.add_argument("--bags", nargs="+", default=["pole_35kmh", "oblique_104kmh_20deg"],
+                    choices=sorted(p.name for p in (ROOT / "bags").iterdir() if p.is_dir()))
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()

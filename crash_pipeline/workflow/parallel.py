@@ -77,17 +77,19 @@ class _Task:
 @dataclass
 class TaskTiming:
     """When a task was handed out and finished (s from the graph's start), and how long its
-    function ran where it ran."""
+    function ran where it ran: wall time and CPU time of that process."""
 
     submitted_s: float
     finished_s: float
     run_s: float
+    cpu_s: float
 
 
-def _timed(fn: Callable[..., Any], args: tuple, kwargs: dict[str, Any]) -> tuple[Any, float]:
-    t0 = time.perf_counter()
+def _timed(fn: Callable[..., Any], args: tuple, kwargs: dict[str, Any]
+           ) -> tuple[Any, float, float]:
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn(*args, **kwargs)
-    return out, time.perf_counter() - t0
+    return out, time.perf_counter() - t0, time.process_time() - c0
 
 
 def _context() -> multiprocessing.context.BaseContext:
@@ -211,15 +213,15 @@ class TaskGraph:
             self._errors[task.name] = self._errors[failed]
             return
         args, kwargs = self._call_args(task)
-        start = self._now()
+        start, c0 = self._now(), time.process_time()
         try:
-            out, run_s = _timed(task.fn, args, kwargs)
+            out, run_s, cpu_s = _timed(task.fn, args, kwargs)
         except Exception as err:  # noqa: BLE001 - kept for result(), like a worker's error
             self._errors[task.name] = err
-            out, run_s = None, self._now() - start
+            run_s, cpu_s = self._now() - start, time.process_time() - c0
         else:
             self._results[task.name] = out
-        self.timings[task.name] = TaskTiming(start, self._now(), run_s)
+        self.timings[task.name] = TaskTiming(start, self._now(), run_s, cpu_s)
 
     def _pump(self) -> None:
         """Run ready local tasks; hand ready worker tasks out while a worker is free."""
@@ -254,13 +256,13 @@ class TaskGraph:
         for fut in done:
             name, submitted = self._running.pop(fut)
             try:
-                out, run_s = fut.result()
+                out, run_s, cpu_s = fut.result()
             except BaseException as err:  # noqa: BLE001 - re-raised by result()
                 self._errors[name] = err
-                run_s = float("nan")
+                run_s = cpu_s = float("nan")
             else:
                 self._results[name] = out
-            self.timings[name] = TaskTiming(submitted, self._now(), run_s)
+            self.timings[name] = TaskTiming(submitted, self._now(), run_s, cpu_s)
         self._pump()
 
     def close(self) -> None:
