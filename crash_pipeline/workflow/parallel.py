@@ -23,6 +23,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from dataclasses import dataclass
 from typing import Any
 
+from crash_pipeline.errors import CrashInputError
+
 #: environment variable that sets the default number of worker processes of ``analyze``
 WORKERS_ENV = "CRASH_PIPELINE_WORKERS"
 
@@ -90,6 +92,23 @@ def _timed(fn: Callable[..., Any], args: tuple, kwargs: dict[str, Any]
     t0, c0 = time.perf_counter(), time.process_time()
     out = fn(*args, **kwargs)
     return out, time.perf_counter() - t0, time.process_time() - c0
+
+
+class _WorkerInputError(Exception):
+    """A worker's :class:`CrashInputError` on its way back (that class does not unpickle: its
+    constructor takes the place and the message apart)."""
+
+    def __init__(self, where: str, what: str) -> None:
+        super().__init__(where, what)
+
+
+def _in_worker(fn: Callable[..., Any], args: tuple, kwargs: dict[str, Any]
+               ) -> tuple[Any, float, float]:
+    """:func:`_timed` in a worker process: bad input stays bad input (one line, exit 2)."""
+    try:
+        return _timed(fn, args, kwargs)
+    except CrashInputError as err:
+        raise _WorkerInputError(err.where, err.what) from None
 
 
 def _context() -> multiprocessing.context.BaseContext:
@@ -245,7 +264,7 @@ class TaskGraph:
                     progress = True
                     continue
                 args, kwargs = self._call_args(t)
-                fut = self._pool.submit(_timed, t.fn, args, kwargs)
+                fut = self._pool.submit(_in_worker, t.fn, args, kwargs)
                 self._running[fut] = (t.name, self._now())
 
     def _step(self) -> None:
@@ -258,6 +277,8 @@ class TaskGraph:
             try:
                 out, run_s, cpu_s = fut.result()
             except BaseException as err:  # noqa: BLE001 - re-raised by result()
+                if isinstance(err, _WorkerInputError):
+                    err = CrashInputError(*err.args)
                 self._errors[name] = err
                 run_s = cpu_s = float("nan")
             else:

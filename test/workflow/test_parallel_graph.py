@@ -8,6 +8,7 @@ import threading
 
 import pytest
 
+from crash_pipeline.errors import CrashInputError
 from crash_pipeline.workflow.parallel import WORKERS_ENV, Ref, TaskGraph, resolve_workers
 
 
@@ -49,6 +50,19 @@ def test_a_failed_task_fails_its_dependents_and_not_the_others():
             g.result(after)
     with TaskGraph(1) as g, pytest.raises(ZeroDivisionError):
         g.add("bad", operator.truediv, 1.0, 0.0)    # serial: raised where it is added
+
+
+def test_bad_input_in_a_worker_is_bad_input_here():
+    # the CLI turns CrashInputError into one line and exit 2: it must not arrive as a broken pool
+    from crash_pipeline.core.identification import identify_kelvin
+
+    with pytest.raises(CrashInputError) as here:
+        identify_kelvin("no_such_method", [0.0], [0.0], 1.0, 1.0)
+    with TaskGraph(2, preload=()) as g:
+        with pytest.raises(CrashInputError) as there:
+            g.result(g.add("bad", identify_kelvin, "no_such_method", [0.0], [0.0], 1.0, 1.0))
+        assert str(there.value) == str(here.value)
+        assert g.result(g.add("after", abs, -3)) == 3     # the workers are still there
 
 
 def test_unknown_or_repeated_tasks_are_refused():
