@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import pickle
 import time
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -109,6 +110,12 @@ def _in_worker(fn: Callable[..., Any], args: tuple, kwargs: dict[str, Any]
         return _timed(fn, args, kwargs)
     except CrashInputError as err:
         raise _WorkerInputError(err.where, err.what) from None
+    except Exception as err:
+        try:
+            pickle.loads(pickle.dumps(err))  # noqa: S301 - our own bytes, just made
+        except Exception:  # noqa: BLE001 - an error that cannot travel: say what it was
+            raise RuntimeError(f"{type(err).__name__}: {err}") from None
+        raise
 
 
 def _context() -> multiprocessing.context.BaseContext:
