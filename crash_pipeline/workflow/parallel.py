@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import pickle
 import time
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -111,11 +110,11 @@ def _in_worker(fn: Callable[..., Any], args: tuple, kwargs: dict[str, Any]
     except CrashInputError as err:
         raise _WorkerInputError(err.where, err.what) from None
     except Exception as err:
-        try:
-            pickle.loads(pickle.dumps(err))  # noqa: S301 - our own bytes, just made
-        except Exception:  # noqa: BLE001 - an error that cannot travel: say what it was
-            raise RuntimeError(f"{type(err).__name__}: {err}") from None
-        raise
+        if type(err).__module__ == "builtins":
+            raise  # travels back as it is
+        # another package's error may not unpickle in the parent (its constructor may take
+        # other arguments than it stores): say what it was instead of a broken pool
+        raise RuntimeError(f"{type(err).__module__}.{type(err).__name__}: {err}") from None
 
 
 def _context() -> multiprocessing.context.BaseContext:
