@@ -8,7 +8,7 @@ BAG    ?= bags/pole_35kmh
 OUT    ?= out
 
 MSG_SRC := $(wildcard msg_defs/msg/*.msg) msg_defs/CMakeLists.txt msg_defs/package.xml
-PKG_SRC := setup.py setup.cfg package.xml
+PKG_SRC := setup.py setup.cfg package.xml $(wildcard crash_pipeline/core/native/*.c crash_pipeline/core/native/*.h)
 
 .PHONY: run test setup lint bench clean distclean
 

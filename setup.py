@@ -3,7 +3,7 @@
 import re
 from pathlib import Path
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = "crash_pipeline"
 HERE = Path(__file__).parent
@@ -34,6 +34,16 @@ NODES = {
     "recorder": "crash_pipeline.nodes.recorder_node:main",
 }
 
+# The core's compiled inner loops (crash_pipeline/core/native): one extension per C file, called
+# through ctypes. No fused multiply-add, so that they give the floats of their Python reference.
+NATIVE = HERE / PACKAGE / "core" / "native"
+EXTENSIONS = [
+    Extension(f"{PACKAGE}.core.native._{src.stem}", [str(src.relative_to(HERE))],
+              depends=[str(h.relative_to(HERE)) for h in sorted(NATIVE.glob("*.h"))],
+              extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"])
+    for src in sorted(NATIVE.glob("*.c"))
+]
+
 setup(
     name=PACKAGE,
     version=VERSION,
@@ -45,6 +55,7 @@ setup(
         (f"share/{PACKAGE}/config",
          sorted(str(p.relative_to(HERE)) for p in HERE.glob("config/*.yaml"))),
     ],
+    ext_modules=EXTENSIONS,
     install_requires=INSTALL_REQUIRES,
     extras_require={"campaign": ["dask[distributed]>=2024.1"]},
     python_requires=">=3.11",

@@ -18,6 +18,7 @@ integrates the data.
 
 from __future__ import annotations
 
+import ctypes
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from crash_pipeline.core.effects.base import STRUCTURE, Signals
-from crash_pipeline.core.effects.force_law import ForceLaw, force_law
+from crash_pipeline.core.effects.force_law import ForceLaw, ForceLawFn, force_law
 from crash_pipeline.core.effects.interpolation import (
     ContactSolution,
     cumtrapz0,
@@ -33,6 +34,7 @@ from crash_pipeline.core.effects.interpolation import (
     hermite,
 )
 from crash_pipeline.core.effects.registry import ordered
+from crash_pipeline.core.native import as_double_ptr, kernel
 from crash_pipeline.errors import CrashInputError
 
 
@@ -54,13 +56,16 @@ class EffectResponse:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _rk4_one_mass(force: ForceLaw, m: float, v0: float, t0: float, t_end: float, h: float):
+def _rk4_one_mass(force: ForceLawFn, m: float, v0: float, t0: float, t_end: float, h: float):
     """Nodes (t, x, v, a) from contact until separation (or t_end)."""
+    n_steps = max(1, math.ceil((t_end - t0) / h))
+    lib = kernel("contact1d") if isinstance(force, ForceLaw) else None
+    if lib is not None:
+        return _rk4_one_mass_native(lib, force, m, v0, t0, h, n_steps)
     inv_m = 1.0 / m
     x, v, xm = 0.0, v0, 0.0
     a = -force(0.0, v0, 0.0) * inv_m
     ts, xs, vs, acc = [t0], [x], [v], [a]
-    n_steps = max(1, math.ceil((t_end - t0) / h))
     h2, h6 = 0.5 * h, h / 6.0
     t = t0
     separated = False
@@ -89,6 +94,19 @@ def _rk4_one_mass(force: ForceLaw, m: float, v0: float, t0: float, t_end: float,
             separated = True       # F = 0 moving away: it can never touch again
             break
     return np.array(ts), np.array(xs), np.array(vs), np.array(acc), separated
+
+
+def _rk4_one_mass_native(lib, law: ForceLaw, m: float, v0: float, t0: float, h: float,
+                         n_steps: int):
+    """``_rk4_one_mass`` in C (core/native/contact1d.c): the same nodes."""
+    p = np.array(law.packed())
+    out = np.empty((4, n_steps + 1))
+    sep = ctypes.c_int(0)
+    n = lib.rk4_one_mass(as_double_ptr(p), ctypes.c_double(m), ctypes.c_double(v0),
+                         ctypes.c_double(t0), ctypes.c_double(h), ctypes.c_long(n_steps),
+                         *(as_double_ptr(row) for row in out), ctypes.byref(sep))
+    ts, xs, vs, acc = (row[:n].copy() for row in out)
+    return ts, xs, vs, acc, bool(sep.value)
 
 
 def _one_mass_solution(law: ForceLaw, m: float, v0: float, tau: float, t_end: float,

@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import ctypes
 import math
 from collections.abc import Mapping
 
 import numpy as np
 
 from crash_pipeline.core.effects.base import STRUCTURE, Effect, ParamSpec, TestScale
-from crash_pipeline.core.effects.force_law import ForceLaw, force_law
+from crash_pipeline.core.effects.force_law import ForceLaw, ForceLawFn, force_law
 from crash_pipeline.core.effects.interpolation import (
     ContactSolution,
     free_motion,
     free_oscillator,
     hermite,
 )
+from crash_pipeline.core.native import as_double_ptr, kernel
 
 #: fixed parts of the model: engine-barrier onset, its unloading ratio k_ub / k_b, its damping
 #: ratio (on m2) and the mounts' damping ratio (on the reduced mass)
@@ -80,7 +82,7 @@ class SecondMass(Effect):
                 f" kN/m, striking after {params['gap_m'] * 100:.1f} cm through "
                 f"{params['barrier_k_n_per_m'] / 1e3:.0f} kN/m")
 
-    def contact_solution(self, body_law: ForceLaw, params: Mapping[str, float], mass_kg: float,
+    def contact_solution(self, body_law: ForceLawFn, params: Mapping[str, float], mass_kg: float,
                          v0_mps: float, tau: float, t_end: float, h: float, tp: np.ndarray,
                          drag_after_mps2: float) -> ContactSolution | None:
         """Body and engine from contact to the end (None: no engine mass, one body)."""
@@ -125,6 +127,11 @@ class SecondMass(Effect):
 def _rk4_two_masses(f1, f2, m1: float, m2: float, k12: float, c12: float, gap: float,
                     v0: float, t0: float, t_end: float, h: float):
     """Body (1) and engine (2); nodes until both are free and their CG moves away."""
+    n_steps = max(1, math.ceil((t_end - t0) / h))
+    lib = kernel("contact1d") if isinstance(f1, ForceLaw) and isinstance(f2, ForceLaw) \
+        else None
+    if lib is not None:
+        return _rk4_two_masses_native(lib, f1, f2, m1, m2, k12, c12, gap, v0, t0, h, n_steps)
     x1 = x2 = 0.0
     v1 = v2 = v0
     xm1 = xm2 = 0.0
@@ -141,7 +148,6 @@ def _rk4_two_masses(f1, f2, m1: float, m2: float, k12: float, c12: float, gap: f
     a1, a2, fb, fe = rhs(x1, v1, x2, v2, 0.0, 0.0)
     ts, s1, s2, s3, s4, sa, sf = [t0], [x1], [v1], [x2], [v2], [a1], [fb]
     sa2 = [a2]
-    n_steps = max(1, math.ceil((t_end - t0) / h))
     h2, h6 = 0.5 * h, h / 6.0
     t = t0
     free = False
@@ -178,3 +184,17 @@ def _rk4_two_masses(f1, f2, m1: float, m2: float, k12: float, c12: float, gap: f
             break
     return (np.array(ts), np.array(s1), np.array(s2), np.array(s3), np.array(s4),
             np.array(sa), np.array(sa2), np.array(sf), free)
+
+
+def _rk4_two_masses_native(lib, f1: ForceLaw, f2: ForceLaw, m1: float, m2: float, k12: float,
+                           c12: float, gap: float, v0: float, t0: float, h: float,
+                           n_steps: int):
+    """``_rk4_two_masses`` in C (core/native/contact1d.c): the same nodes."""
+    p1, p2 = np.array(f1.packed()), np.array(f2.packed())
+    out = np.empty((8, n_steps + 1))
+    free = ctypes.c_int(0)
+    d = ctypes.c_double
+    n = lib.rk4_two_masses(as_double_ptr(p1), as_double_ptr(p2), d(m1), d(m2), d(k12), d(c12),
+                           d(gap), d(v0), d(t0), d(h), ctypes.c_long(n_steps),
+                           *(as_double_ptr(row) for row in out), ctypes.byref(free))
+    return (*(row[:n].copy() for row in out), bool(free.value))
