@@ -143,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
         _add_bag_args(p)
         p.add_argument("--config", help="analysis config (default: config/analysis.yaml)")
         p.add_argument("--no-plots", action="store_true", help="report.json only")
+        if name == "analyze":
+            p.add_argument("--no-diagnose", action="store_true",
+                           help="no diagnosis of missing physics (analysis and models only)")
         if name == "replay":
             p.add_argument("--rate", type=float, default=0.0,
                            help="0 = as fast as lock-step allows (default), 1 = real time")
@@ -173,7 +176,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     from crash_pipeline.workflow.analyze import analyze_bag
 
     out, report = analyze_bag(args.bag, params=args.params, out=args.out, config=args.config,
-                              plots=not args.no_plots)
+                              plots=not args.no_plots,
+                              diagnose=not args.no_diagnose)
     k = report["kinematics"]
     print(f"{report['test_id']}: max dynamic crush {k['max_crush_m']:.4f} m at "
           f"{k['t_max_crush_s'] * 1e3:.1f} ms, rebound {k['rebound_speed_mps']:.3f} m/s")

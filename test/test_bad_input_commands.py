@@ -93,7 +93,8 @@ def test_sample_bags_pass_the_plausibility_checks(capsys):
 
 
 def test_extra_unknown_topics_are_ignored(tmp_path, bag_copier):
-    """the bag format: a bag may carry other topics; the analysis is the same as without them."""
+    """the bag format: a bag may carry other topics; the analysis is the same as without them
+    (the kinematics are compared: no diagnosis needed)."""
     import json
 
     def notes(i, _t):
@@ -104,8 +105,10 @@ def test_extra_unknown_topics_are_ignored(tmp_path, bag_copier):
     reports = {}
     for bag in (POLE, dst):
         out = tmp_path / f"out_{bag.name}"
-        assert main(["analyze", str(bag), "--out", str(out), "--no-plots"]) == 0
-        reports[bag.name] = json.loads((out / "report.json").read_text())["kinematics"]
+        assert main(["analyze", str(bag), "--out", str(out), "--no-plots", "--no-diagnose"]) == 0
+        report = json.loads((out / "report.json").read_text())
+        assert "diagnosis" not in report   # --no-diagnose
+        reports[bag.name] = report["kinematics"]
     assert reports["extra"]["max_crush_m"] == reports[POLE.name]["max_crush_m"]
     assert reports["extra"] == reports[POLE.name]
 
