@@ -11,6 +11,7 @@ Both integrate the same convention (:mod:`crash_pipeline.core.frames.rotations`)
 
 from __future__ import annotations
 
+import ctypes
 import math
 from collections.abc import Sequence
 
@@ -19,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from crash_pipeline.core.frames._arrays import vec3
 from crash_pipeline.core.frames.rotations import euler_rates_scalar, rotation_matrix_rpy
+from crash_pipeline.core.native import as_double_ptr, kernel
 
 __all__ = ["integrate_attitude", "integrate_euler_angles"]
 
@@ -93,7 +95,9 @@ def integrate_attitude(
 
     ``R[n+1] = R[n]·expm([ω_mid h]×)`` with the mid-step rate (Rodrigues' formula): exact for a
     rate that is constant over the step. Before t = 0 R is the initial attitude
-    ``R(roll, pitch, yaw)``. Put 0 for unmeasured axes.
+    ``R(roll, pitch, yaw)``. Put 0 for unmeasured axes. The step loop runs in C
+    (core/native/attitude.c) when it is built; :func:`_attitude_steps` is its reference, and
+    both give the same floats.
     """
     t = np.asarray(t_s, dtype=np.float64)
     w_b = np.asarray(omega_body_radps, dtype=np.float64).reshape(t.size, 3)
@@ -103,23 +107,66 @@ def integrate_attitude(
     i0 = int(np.searchsorted(t, 0.0))
     R0 = rotation_matrix_rpy(att0[0], att0[1], att0[2])
     R[:i0] = R0
-    Rk, tk = R0, 0.0
     wk = np.array([np.interp(0.0, t, w_b[:, j]) for j in range(3)])
-    for i in range(i0, n):
-        h = float(t[i]) - tk
-        if h > 0.0:
-            Rk = _rotate(Rk, 0.5 * (wk + w_b[i]), h)
-            tk, wk = float(t[i]), w_b[i]
-        R[i] = Rk
+    tp = np.ascontiguousarray(t[i0:])
+    wp = np.ascontiguousarray(w_b[i0:])
+    lib = kernel("attitude")
+    if lib is None:
+        R[i0:] = _attitude_steps(tp, wp, R0, wk)
+    elif n > i0:
+        out = np.empty((n - i0, 3, 3))
+        lib.attitude_steps(as_double_ptr(tp), as_double_ptr(wp), ctypes.c_long(n - i0),
+                           as_double_ptr(np.ascontiguousarray(R0)), as_double_ptr(wk),
+                           as_double_ptr(out))
+        R[i0:] = out
     return R
 
 
-def _rotate(Rk: NDArray[np.float64], w: NDArray[np.float64], h: float) -> NDArray[np.float64]:
-    """``Rk·expm([w h]×)`` by Rodrigues' formula (kept as is: the 3D fits follow its last bit)."""
-    phi = w * h
-    ang = float(np.linalg.norm(phi))
+def _attitude_steps(
+    t: NDArray[np.float64], w: NDArray[np.float64], R0: NDArray[np.float64],
+    w0: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """R at the samples ``t`` (all >= 0) from ``R0`` and the rate ``w0`` at t = 0 (plain floats).
+
+    A step of ``h = t[i] - t_prev > 0`` rotates by the mid-step rate; the reference of
+    ``attitude.c``, written out element by element in its operation order.
+    """
+    r = R0.ravel().tolist()
+    tk = 0.0
+    wx, wy, wz = w0.tolist()
+    rows = []
+    for ti, (ax, ay, az) in zip(t.tolist(), w.tolist(), strict=True):
+        h = ti - tk
+        if h > 0.0:
+            r = _rotate(r, 0.5 * (wx + ax) * h, 0.5 * (wy + ay) * h, 0.5 * (wz + az) * h)
+            tk, wx, wy, wz = ti, ax, ay, az
+        rows.append(r)
+    return np.array(rows, dtype=np.float64).reshape(t.size, 3, 3)
+
+
+def _rotate(r: list[float], px: float, py: float, pz: float) -> list[float]:
+    """``r·expm([p]×)`` (r row-major, 9 floats) by Rodrigues' formula, written out.
+
+    ``I + sin(a) K + (1 - cos(a)) K²`` with ``K = [p/a]×``, ``a = |p|``; explicit sums rather
+    than BLAS products, whose rounding depends on the CPU's kernel.
+    """
+    ang = math.sqrt(px * px + py * py + pz * pz)
     if ang < 1e-300:
-        return Rk
-    k = phi / ang
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return Rk @ (np.eye(3) + math.sin(ang) * K + (1.0 - math.cos(ang)) * (K @ K))
+        return r
+    kx, ky, kz = px / ang, py / ang, pz / ang
+    s = math.sin(ang)
+    c1 = 1.0 - math.cos(ang)
+    m0 = 1.0 + c1 * (-(kz * kz) - ky * ky)
+    m1 = c1 * (kx * ky) - s * kz
+    m2 = c1 * (kx * kz) + s * ky
+    m3 = c1 * (kx * ky) + s * kz
+    m4 = 1.0 + c1 * (-(kz * kz) - kx * kx)
+    m5 = c1 * (ky * kz) - s * kx
+    m6 = c1 * (kx * kz) - s * ky
+    m7 = c1 * (ky * kz) + s * kx
+    m8 = 1.0 + c1 * (-(ky * ky) - kx * kx)
+    q = []
+    for a0, a1, a2 in (r[0:3], r[3:6], r[6:9]):
+        q += (a0 * m0 + a1 * m3 + a2 * m6, a0 * m1 + a1 * m4 + a2 * m7,
+              a0 * m2 + a1 * m5 + a2 * m8)
+    return q
