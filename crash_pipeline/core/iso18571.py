@@ -1,7 +1,8 @@
 """ISO/TS 18571 objective rating of a comparison curve C against a reference curve T.
 
-Pure numpy. ``iso18571_rating`` returns the corridor (Z), phase (E_P), magnitude (E_M) and
-slope (E_S) scores and the overall rating R = 0.4 Z + 0.2 E_P + 0.2 E_M + 0.2 E_S.
+numpy, the DTW's loop in C (see the end of this text). ``iso18571_rating`` returns the
+corridor (Z), phase (E_P), magnitude (E_M) and slope (E_S) scores and the overall rating
+R = 0.4 Z + 0.2 E_P + 0.2 E_M + 0.2 E_S.
 
 Definitions (ISO/TS 18571:2024; the same structure as ed. 1, 2014). The details that the
 standard leaves to the text follow the openvt / VSI TU Graz reference implementation
@@ -51,17 +52,21 @@ reference that is zero after the shift) the score is 1 if the comparison matches
 0 otherwise. Shifts whose correlation is undefined (a constant overlap) are never chosen; if
 none is defined the shift is 0.
 
-The DTW is banded and vectorised over anti-diagonals: O(L * band) time, int8 back-pointers
-of size about 2 L x band (20 MB for L = 10 000), where a dense DTW needs L x L floats.
+The DTW is banded and runs over anti-diagonals: O(L * band) time, int8 back-pointers of size
+about 2 L x band (20 MB for L = 10 000), where a dense DTW needs L x L floats. Its loop runs in
+C (core/native/dtw.c, the same floats); the numpy form stays the reference
+(``CRASH_PIPELINE_NATIVE=0``).
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from crash_pipeline.core.native import as_double_ptr, kernel
 from crash_pipeline.errors import CrashInputError
 
 __all__ = [
@@ -223,12 +228,53 @@ def banded_dtw(x: np.ndarray, y: np.ndarray, band: int) -> tuple[np.ndarray, np.
     arrays (i, j) from (0, 0) to (L-1, L-1) and the accumulated cost. At equal accumulated
     cost the predecessor (i-1, j) wins over (i, j-1), which wins over (i-1, j-1).
     """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
+    x = np.ascontiguousarray(x, dtype=float)
+    y = np.ascontiguousarray(y, dtype=float)
     n = x.size
-    if y.size != n or n == 0:
+    if x.ndim != 1 or y.shape != x.shape or n == 0:
         raise ValueError("banded_dtw needs two non-empty curves of equal length")
     band = int(max(0, min(band, n - 1)))
+    lib = kernel("dtw")
+    # the kernel's minima assume no NaN: non-finite curves take the reference
+    if lib is not None and np.isfinite(x).all() and np.isfinite(y).all():
+        result = _banded_dtw_native(lib, x, y, band)
+        if result is not None:
+            return result
+    return _banded_dtw_reference(x, y, band)
+
+
+_INT8_P = ctypes.POINTER(ctypes.c_int8)
+_INT64_P = ctypes.POINTER(ctypes.c_int64)
+
+
+def _banded_dtw_native(
+    lib: ctypes.CDLL, x: np.ndarray, y: np.ndarray, band: int
+) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """``_banded_dtw_reference`` in C (core/native/dtw.c) for finite curves; None if the
+    trace-back left the band (a cost overflowed to inf), where the reference decides."""
+    n = x.size
+    n_diag = 2 * n - 1
+    dirs = np.empty((n_diag, band + 1), dtype=np.int8)
+    los = np.empty(n_diag, dtype=np.int64)
+    bufs = np.empty(3 * (n + 2))
+    path_i = np.empty(n_diag, dtype=np.int64)
+    path_j = np.empty(n_diag, dtype=np.int64)
+    total = ctypes.c_double()
+    length = lib.banded_dtw(
+        as_double_ptr(x), as_double_ptr(y), ctypes.c_int64(n), ctypes.c_int64(band),
+        dirs.ctypes.data_as(_INT8_P), los.ctypes.data_as(_INT64_P), as_double_ptr(bufs),
+        path_i.ctypes.data_as(_INT64_P), path_j.ctypes.data_as(_INT64_P), ctypes.byref(total),
+    )
+    if length < 0:
+        return None
+    return path_i[length - 1 :: -1].copy(), path_j[length - 1 :: -1].copy(), total.value
+
+
+def _banded_dtw_reference(
+    x: np.ndarray, y: np.ndarray, band: int
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """``banded_dtw`` by numpy, one anti-diagonal at a time (band already clipped)."""
+    n = x.size
     n_diag = 2 * n - 1
     dirs = np.empty((n_diag, band + 1), dtype=np.int8)
     los = np.empty(n_diag, dtype=np.int64)
