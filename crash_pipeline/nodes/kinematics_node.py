@@ -2,8 +2,8 @@
 
 Per batch it forms the CG acceleration like ``analysis.cg_acceleration`` (mean of the
 accelerometers, or accelerometer 1 corrected for its lever arm with the yaw rate, parameter
-``cg_lever_arm_m``) and integrates from contact sample by sample
-(``core.streaming.RunningKinematics``);
+``cg_lever_arm_m``) and integrates from contact batch by batch
+(``core.running_kinematics.RunningKinematics``, the per-sample loop's floats without the loop);
 on the final batch it computes the summary (maximum crush and its time, rebound, ...) with the
 same core function ``analyze`` uses, ``core.kinematics.integrate_kinematics``, on the streamed
 acceleration, and sends it as JSON with that batch. The contact instant and the impact speed
@@ -21,7 +21,7 @@ from rclpy.parameter import Parameter
 
 from crash_pipeline.core.frames import lever_arm_acceleration, yaw_only
 from crash_pipeline.core.kinematics import integrate_kinematics, kinematics_summary
-from crash_pipeline.core.streaming import RunningKinematics
+from crash_pipeline.core.running_kinematics import RunningKinematics
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 from crash_pipeline.nodes.common import (
     Param,
