@@ -9,12 +9,18 @@ it received, unchanged.
 The file is written under a temporary name and only renamed to ``results.mcap`` (with
 ``metadata.yaml`` written last) by :meth:`ResultsWriter.close`; :meth:`abort` removes it, so a
 run that fails leaves no complete-looking result.
+
+Writing happens on a thread of the writer's own: compressing a chunk takes milliseconds, and the
+recorder's callbacks (which acknowledge the batches the replay's flow control waits for) return
+meanwhile. The messages wait in order, at most ``queue_bytes`` of them (then ``write`` waits).
 """
 
 from __future__ import annotations
 
 import shutil
 import tempfile
+import threading
+from collections import deque
 from pathlib import Path
 
 import yaml
@@ -48,10 +54,15 @@ def project_typestore():
     return store
 
 
+#: messages queued for the writer's thread at most (bytes; one larger message is let through)
+QUEUE_BYTES = 64 * 2**20
+
+
 class ResultsWriter:
     """Write CDR messages of known types into ``DIR/results.mcap`` (rosbag2, zstd chunks)."""
 
-    def __init__(self, out_dir: Path, *, custom: dict[str, str] | None = None) -> None:
+    def __init__(self, out_dir: Path, *, custom: dict[str, str] | None = None,
+                 queue_bytes: int = QUEUE_BYTES) -> None:
         from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
         self.out_dir = Path(out_dir)
@@ -66,6 +77,13 @@ class ResultsWriter:
         self._writer.open()
         self._connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
+        self._queue_limit = int(queue_bytes)
+        self._queue: deque = deque()  # (connection, stamp_ns, bytes); None: stop
+        self._queued_bytes = 0
+        self._cond = threading.Condition()
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._drain, name="results-writer", daemon=True)
+        self._thread.start()
 
     def add_topic(self, topic: str, msgtype: str) -> None:
         self._connections[topic] = self._writer.add_connection(topic, msgtype,
@@ -73,11 +91,53 @@ class ResultsWriter:
         self.counts[topic] = 0
 
     def write(self, topic: str, stamp_ns: int, cdr: bytes) -> None:
-        self._writer.write(self._connections[topic], int(stamp_ns), cdr)
+        """Queue one message (``cdr`` is kept as it is until written: pass ``bytes``)."""
+        item = (self._connections[topic], int(stamp_ns), cdr)
+        with self._cond:
+            while self._queued_bytes and self._queued_bytes + len(cdr) > self._queue_limit \
+                    and self._error is None:
+                self._cond.wait()
+            self._raise_if_failed()
+            self._queue.append(item)
+            self._queued_bytes += len(cdr)
+            self._cond.notify_all()
         self.counts[topic] += 1
+
+    def _drain(self) -> None:
+        while True:
+            with self._cond:
+                while not self._queue:
+                    self._cond.wait()
+                item = self._queue.popleft()
+            if item is None:
+                return
+            try:
+                self._writer.write(*item)
+            except Exception as err:  # noqa: BLE001 - raised again by write / close
+                with self._cond:
+                    self._error = err
+                    self._queue.clear()
+                    self._cond.notify_all()
+                return
+            with self._cond:
+                self._queued_bytes -= len(item[2])
+                self._cond.notify_all()
+
+    def _raise_if_failed(self) -> None:
+        if self._error is not None:
+            raise OSError(f"writing {RESULTS_NAME} failed: {self._error}") from self._error
+
+    def _stop_thread(self) -> None:
+        with self._cond:
+            if self._error is None:
+                self._queue.append(None)
+                self._cond.notify_all()
+        self._thread.join()
 
     def close(self) -> Path:
         """Finish the file and move it into place as ``DIR/results.mcap`` + ``metadata.yaml``."""
+        self._stop_thread()
+        self._raise_if_failed()
         self._writer.close()
         storage = next(self._bag.glob("*.mcap"))
         meta = yaml.safe_load((self._bag / "metadata.yaml").read_text())
@@ -95,6 +155,10 @@ class ResultsWriter:
 
     def abort(self) -> None:
         """Drop everything written so far."""
+        with self._cond:  # what is not written yet goes with the file
+            self._queued_bytes -= sum(len(item[2]) for item in self._queue if item is not None)
+            self._queue.clear()
+        self._stop_thread()
         try:
             self._writer.close()
         except Exception:  # noqa: BLE001 - the file is being thrown away anyway

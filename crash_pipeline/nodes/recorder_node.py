@@ -1,8 +1,10 @@
 """Recorder node: writes every pipeline topic, as received, into ``results.mcap`` (rosbag2).
 
 Subscribes to the pipeline topics as raw CDR and stores the bytes unchanged (log time =
-header.stamp). After the summary arrives it closes the file (only then is it named
-``results.mcap``) and exits; on any failure the partial file is removed.
+header.stamp); the file's own thread writes them (``ResultsWriter``), so compressing a chunk
+does not hold up the acknowledgements the replay's flow control waits for. After the summary
+arrives it closes the file (only then is it named ``results.mcap``) and exits; on any failure
+the partial file is removed.
 """
 
 from __future__ import annotations
