@@ -41,6 +41,7 @@ FIELDS: dict[str, tuple[tuple[str, str], ...]] = {
     "Residuals": (("header", "header"), ("seq", "u64"), ("first_index", "u64"),
                   ("t_s", "f64[]"), ("accel_mps2", "f64[]"), ("velocity_mps", "f64[]"),
                   ("crush_m", "f64[]"), ("final", "bool")),
+    "Ack": (("header", "header"), ("node", "str"), ("seq", "u64")),
 }
 _DEFAULTS = {"header": EMPTY_HEADER, "u64": 0, "f64": 0.0, "bool": False, "str": "",
              "str[]": (), "f64[]": np.empty(0)}

@@ -37,6 +37,9 @@ class CFCFilterNode(PipelineNode):
         super().__init__()
         self.classes = tuple(int(c) for c in self.value("cfc_classes"))
         self.rate_hz = self.value("sample_rate_hz")
+        # the bank for the batches' channels is made at the first batch; one made now does the
+        # filters' design and checks (tens of ms, cached) before the first batch is waited for
+        CFCBank(self.rate_hz, self.classes, 1)
         self.bank: CFCBank | None = None
         self.channels: list[str] = []
         self.t_pending = np.empty(0)

@@ -171,9 +171,9 @@ class PipelineNode(Node):
         self.inputs: list[str] = []
         self._subs: list = []
         self._outputs: list[tuple[object, int]] = []  # (publisher, matched subscribers needed)
-        self._end_result: tuple[Callable[[Any], None], Any] | None = None
-        self._end_error: BaseException | None = None
-        self._end_done = self.create_guard_condition(self._on_end_work_done)
+        #: what run_at_end's workers finished: (then, result), or the exception raised. No
+        #: guard condition (the EventsExecutor has none): the spin loop looks here instead.
+        self._end_results: list = []
 
     # -- parameters ---------------------------------------------------------------------
     def declare(self, spec: Param) -> None:
@@ -244,7 +244,7 @@ class PipelineNode(Node):
                 and self._ack_pub.get_subscription_count() >= self._acks_needed)
 
     def ack(self, seq: int) -> None:
-        self._ack_pub.publish(Ack(node=self.get_name(), seq=int(seq)))
+        self._ack_pub.publish(cdr.encode("Ack", node=self.get_name(), seq=int(seq)))
 
     def publish_batch(self, pub, *, last: bool = False, **fields) -> None:
         """Publish a batch of ``pub``'s type (CDR bytes written from numpy: ``cdr.encode``)
@@ -280,35 +280,33 @@ class PipelineNode(Node):
 
     def run_at_end(self, work: Callable[[], Any], then: Callable[[Any], None]) -> None:
         """Run the end-of-run ``work`` on a worker thread, then ``then(result)`` on the
-        executor (where the node publishes): the callback that saw the last input returns
-        at once."""
+        executor's thread (where the node publishes; ``deliver_end_of_run``): the callback that
+        saw the last input returns at once."""
         self.begin_finish()
 
         def target() -> None:
             try:
-                self._end_result = (then, work())
+                done: tuple | BaseException = (then, work())
             except Exception as err:  # noqa: BLE001 - reported on the executor's thread
-                self._end_error = err
-            try:
-                self._end_done.trigger()
-            except Exception:  # noqa: BLE001 - the node was destroyed meanwhile (run stopped)
-                pass
+                done = err
+            self._end_results.append(done)
 
         threading.Thread(target=target, name=f"{self.get_name()}-end-of-run",
                          daemon=True).start()
 
-    def _on_end_work_done(self) -> None:
-        if self._end_error is not None:
-            err, self._end_error = self._end_error, None
-            self.fail(f"end of run: {type(err).__name__}: {err}")
-            return
-        if self._end_result is None:
-            return
-        (then, result), self._end_result = self._end_result, None
-        try:
-            then(result)
-        except Exception as err:  # noqa: BLE001 - a node reports and exits, never hangs
-            self.fail(f"end of run: {type(err).__name__}: {err}")
+    def deliver_end_of_run(self) -> None:
+        """Pass what ``run_at_end``'s workers finished to their ``then`` (on the calling thread,
+        the executor's: the spin loop calls this after every ``spin_once``)."""
+        while self._end_results:
+            done = self._end_results.pop(0)
+            if isinstance(done, BaseException):
+                self.fail(f"end of run: {type(done).__name__}: {done}")
+                continue
+            then, result = done
+            try:
+                then(result)
+            except Exception as err:  # noqa: BLE001 - a node reports and exits, never hangs
+                self.fail(f"end of run: {type(err).__name__}: {err}")
 
 
 class NodeWatch:
@@ -327,12 +325,15 @@ class NodeWatch:
 
     def check(self, now: float) -> None:
         node = self.node
+        node.deliver_end_of_run()
         if not self.discovered:
             if node.ready():
                 self.discovered = True
+                # logged first: rclpy's logger looks its caller up on the file system (tens of
+                # ms on a busy machine), which must not delay the first batch
+                node.get_logger().info(f"ready: inputs {', '.join(node.inputs)} matched")
                 node.ack(READY)
                 node.last_input = now
-                node.get_logger().info(f"ready: inputs {', '.join(node.inputs)} matched")
             elif now - self.started > self.discovery_s:
                 missing = [t for t in node.inputs if node.count_publishers(t) == 0]
                 what = (f"no publisher on {', '.join(missing)}" if missing
@@ -347,14 +348,38 @@ class NodeWatch:
                       "(stalled peer?)")
 
 
+#: ``single``: spin a node process with rclpy's SingleThreadedExecutor instead of the
+#: EventsExecutor (its C++ form, rclpy.experimental)
+EXECUTOR_ENV = "CRASH_PIPELINE_NODE_EXECUTOR"
+
+
+def node_executor():
+    """The executor a node process spins with: rclpy's EventsExecutor, whose wait and dispatch
+    run in C++. The Python SingleThreadedExecutor rebuilds its wait set in Python at every
+    ``spin_once``: a node took twice the CPU per message with it (0.9 against 0.4 ms, small
+    messages, a loaded machine), and a batch is ten messages through the nodes.
+    ``CRASH_PIPELINE_NODE_EXECUTOR=single`` (or an rclpy without it) gives the
+    SingleThreadedExecutor."""
+    if os.environ.get(EXECUTOR_ENV, "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def spin_node(node: PipelineNode) -> int:
     """Spin until the node is done (0) or has failed (3); ``node.failure`` says why."""
-    executor = SingleThreadedExecutor()
+    executor = node_executor()
     executor.add_node(node)
     watch = NodeWatch(node)
     try:
         while True:
-            executor.spin_once(timeout_sec=0.02)
+            # in the end phase, look for the end-of-run work's result more often
+            executor.spin_once(timeout_sec=0.02 if node.finishing_since is None else 0.005)
+            node.deliver_end_of_run()
             if node.failure is not None:
                 return EXIT_FAILED
             if node.done:

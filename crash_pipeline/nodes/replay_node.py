@@ -99,7 +99,8 @@ class ReplayNode(Node):
         self.last_progress = time.monotonic()
         self.summary: Summary | None = None
         self.pub = self.create_publisher(SampleBatch, "raw", LOSSLESS)
-        self.create_subscription(Ack, "acks", self._on_ack, LOSSLESS)
+        self.create_subscription(Ack, "acks", lambda raw: self._on_ack(cdr.decode("Ack", raw)),
+                                 LOSSLESS, raw=True)
         self.create_subscription(Summary, "summary", self._on_summary, LOSSLESS)
         self.clock_pub = None
         if self.get_parameter("clock").value:
@@ -114,7 +115,7 @@ class ReplayNode(Node):
         self.next_due_at: dict[int, float] = {}
         self.recorded_at: dict[int, float] = {}
 
-    def _on_ack(self, msg: Ack) -> None:
+    def _on_ack(self, msg) -> None:
         if msg.seq == READY:
             self.ready_nodes.add(msg.node)
         else:

@@ -178,7 +178,9 @@ def test_diagnosis_node_residuals_and_scores(harness, pole):
         for p, m in ((mp, mm), (kp, km)) if seq % 2 else ((kp, km), (mp, mm)):
             p.publish(m)
         sent += 1
-    h.spin_until(lambda: len(summ) == 1, what="summary")
+    # topics are ordered each on its own: this side may take the summary before the last
+    # residuals it has queued
+    h.spin_until(lambda: len(summ) == 1 and len(res) >= sent, what="summary and residuals")
     assert len(res) == sent
     r_acc = np.concatenate([from_array(m.accel_mps2) for m in res])
     np.testing.assert_array_equal(r_acc, model.accel_mps2 - a60)
