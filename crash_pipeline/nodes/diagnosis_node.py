@@ -5,10 +5,11 @@ acceleration against the CFC 60 CG signal, velocity and crush against the CFC 18
 integration), and on the final batch scores the model over the event window with the same
 core function as ``analyze`` (``core.metrics.compare``: RMSE and ISO/TS 18571) and publishes the
 ``summary`` (kinematics and model figures as JSON), with the model-vs-recording diagnosis of
-missing physics (parameter ``diagnose``). That end-of-run work runs on worker threads, each
-started as soon as its inputs are complete: the diagnosis (seconds of model fits on the raw
-channels) when the last raw batch is in, while the other stages still stream; the scores when
-the last kinematics and model batches are in. The callbacks only store the batches.
+missing physics (parameter ``diagnose``); the diagnosis figures' data go to a file
+(parameter ``figure_data_path``) for the replay to draw. That end-of-run work runs on worker
+threads, each started as soon as its inputs are complete: the diagnosis (seconds of model fits
+on the raw channels) when the last raw batch is in, while the other stages still stream; the
+scores when the last kinematics and model batches are in. The callbacks only store the batches.
 """
 
 from __future__ import annotations
@@ -62,6 +63,9 @@ PARAMETERS = (
           "[yaw_inertia_kgm2, vehicle_length_m, vehicle_width_m, cg_to_front_m] for the planar "
           "diagnosis of an oblique test; 0 = not given (estimated from the mass)",
           [0.0, 0.0, 0.0, 0.0]),
+    Param("figure_data_path", Parameter.Type.STRING,
+          "file (.npz) that receives the diagnosis figures' data (report/figure_data.py), "
+          "written before the summary is published; empty: none", ""),
 )
 
 
@@ -91,6 +95,7 @@ class DiagnosisNode(PipelineNode):
                 raise ParameterError("parameter 'vehicle_geometry' must be 4 values >= 0, got "
                                      f"{geometry}")
             self.geometry = [v if v > 0.0 else None for v in geometry]
+            self.figure_data_path = self.value("figure_data_path")
         self.raw_t: list[np.ndarray] = []
         self.raw_data: list[np.ndarray] = []
         self.raw_names: list[str] = []
@@ -254,6 +259,12 @@ class DiagnosisNode(PipelineNode):
                              total_vehicle_cfc=self.comparison_cfc,
                              event_window_s=self.event_window_s)
         d = diagnose_record(test, cfg, self.contact_s, self.v0, self.k, self.c)
+        if self.figure_data_path:
+            # the replay draws the figures from these instead of diagnosing a second time
+            from crash_pipeline.report.figure_data import write_figure_data
+            from crash_pipeline.report.plots import diagnosis_figure_data
+
+            write_figure_data(Path(self.figure_data_path), *diagnosis_figure_data(d))
         # through the report's own cleaning: no NaN, no wall times
         return json.loads(report_json_text({"d": diagnosis_report(d)}))["d"]
 

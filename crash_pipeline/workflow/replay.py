@@ -8,7 +8,9 @@
    (``nodes/container.py``), on the same kind of isolated domain.
 3. Replay the channels in lock-step (this process is the replay node), wait for the recorder.
 4. Write ``DIR/results.mcap`` (+ metadata.yaml), ``report.json`` and plots, atomically. The
-   kinematics and model figures of the report are the ones the nodes computed.
+   kinematics and model figures of the report are the ones the nodes computed. The plots of
+   the offline analysis are drawn while the nodes finish; the diagnosis plots are drawn from
+   the data the diagnosis node wrote (``report/figure_data.py``), not from a second diagnosis.
 
 Ctrl-C or SIGTERM stops every process (every node); a failed node stops the run within
 seconds, naming it.
@@ -67,6 +69,9 @@ NODE_MODEL_KEYS = ("params", "max_crush_m", "t_max_crush_s", "rebound_speed_mps"
                    "iso18571", "iso18571_scores")
 #: report.json's pipeline.mode: one process per node, or the nodes composed into the replay's
 MULTI_PROCESS, COMPOSED = "multi_process", "composed"
+#: in the run's private folder: the diagnosis figures' data (written by the diagnosis node),
+#: and the figures drawn before the run's end (moved into the output once it succeeded)
+FIGURE_DATA, EARLY_FIGURES = "diagnosis_figures.npz", "figures"
 
 
 class PipelineError(RuntimeError):
@@ -80,8 +85,10 @@ def _given_model(bag: Path, params: Path | None) -> KelvinParams | None:
     return None
 
 
-def _node_params(test, analysis, model: KelvinParams, out_stage: Path) -> dict[str, Any]:
-    """Every value the nodes of this run are given, by (dotted) parameter name."""
+def _node_params(test, analysis, model: KelvinParams, out_stage: Path,
+                 figure_data: Path | None = None) -> dict[str, Any]:
+    """Every value the nodes of this run are given, by (dotted) parameter name;
+    ``figure_data``: where the diagnosis node writes the diagnosis figures' data (None: not)."""
     cg, lever = cg_channel_plan(test)
     cfg = analysis.config
     values: dict[str, Any] = {
@@ -108,6 +115,7 @@ def _node_params(test, analysis, model: KelvinParams, out_stage: Path) -> dict[s
         "kelvin.c_ns_per_m": float(model.c_ns_per_m),
         "kelvin.mass_kg": float(model.mass_kg),
         "output_dir": str(out_stage),
+        "figure_data_path": "" if figure_data is None else str(figure_data),
         "discovery_timeout_s": 30.0,
         "stall_timeout_s": 30.0,
     }
@@ -239,14 +247,17 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
                window: int = 8, clock: bool = False, plots: bool = True,
                progress: bool | None = None, timeout_s: float = 600.0,
                timings: dict[str, float] | None = None,
-               composed: bool = False) -> tuple[Path, dict]:
+               composed: bool = False, run_dir: str | Path | None = None
+               ) -> tuple[Path, dict]:
     """Run the node pipeline on one bag; returns the output folder and the report.
 
     ``config``: the analysis config (``config/analysis.yaml`` format; default: that file),
     as for ``analyze``. ``timings`` (if given) receives wall times of the phases, for the
     benchmark (report.json's ``pipeline.timings`` holds them too). ``composed``: the nodes
     run in this process on one executor instead of one process each (same nodes, topics and
-    results; no fault isolation between them).
+    results; no fault isolation between them). ``run_dir``: the folder for the run's private
+    files (parameters file, the diagnosis figures' data), kept afterwards; default a temporary
+    one, removed at the end.
     """
     clock0 = time.perf_counter()
     timings = {} if timings is None else timings
@@ -254,7 +265,12 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
     bag = Path(bag)
     cfg = load_config(Path(config) if config else None)
     test = read_test(bag, params=params, window=cfg.event_window())
-    run_dir = Path(tempfile.mkdtemp(prefix="crash_pipeline-run-"))
+    keep_run_dir = run_dir is not None
+    if keep_run_dir:
+        run_dir = Path(run_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+    else:
+        run_dir = Path(tempfile.mkdtemp(prefix="crash_pipeline-run-"))
     domain = pick_domain_id()
     run = _Run(test=test, config=cfg, bag=bag, params=Path(params) if params else None,
                out_dir=Path(out) if out else Path("out") / test.test_id, rate=rate,
@@ -274,7 +290,8 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
         return _execute(run)
     finally:
         run.children.stop()
-        shutil.rmtree(run_dir, ignore_errors=True)
+        if not keep_run_dir:
+            shutil.rmtree(run_dir, ignore_errors=True)
 
 
 @dataclass
@@ -314,7 +331,8 @@ def _execute(run: _Run) -> tuple[Path, dict]:
 
     test, timings = run.test, run.timings
     # Only what the nodes need before they can run (contact, v0, the model's parameters); the
-    # rest of the offline report (pulse fits, LS/TLS/planar/3D) is computed while they stream.
+    # rest of the offline report (pulse fits, LS/TLS/planar/3D) and its figures are computed
+    # once every batch is through, while the nodes finish (finish_offline).
     analysis = analyze_signals(test, run.config, pulse_fits=False)
     given = _given_model(run.bag, run.params)
     oe = None
@@ -324,6 +342,7 @@ def _execute(run: _Run) -> tuple[Path, dict]:
         given = KelvinParams(best.params["k_n_per_m"], best.params["c_ns_per_m"],
                              test.params.vehicle_mass_kg, "output_error", test.test_id)
     deferred: dict[str, Any] = {}
+    figure_data = run.run_dir / FIGURE_DATA if run.plots else None
 
     def finish_offline() -> None:
         add_pulse_fits(analysis)
@@ -337,11 +356,19 @@ def _execute(run: _Run) -> tuple[Path, dict]:
             report["models"] = {"kelvin": {"method": given.method,
                                            "source": f"given ({given.identified_from})"}}
         deferred.update(report=report, models=models)
+        if run.plots:
+            from crash_pipeline.report.plots import write_plots
+
+            # every figure but the diagnosis': this process is idle while the nodes finish.
+            # Into the private folder: a failed run leaves nothing of them in the output.
+            early = run.run_dir / EARLY_FIGURES
+            early.mkdir(exist_ok=True)
+            deferred["figures"] = write_plots(analysis, early, models)
 
     timings["offline_analysis_s"] = time.perf_counter() - run.clock0
     marks: dict[str, float] = {}
     with staged_output(run.out_dir) as stage:
-        node_params = _node_params(test, analysis, given, stage)
+        node_params = _node_params(test, analysis, given, stage, figure_data)
         tmp = run.params_file.with_suffix(".tmp")
         tmp.write_text(yaml.safe_dump(_params_file_content(node_params)))
         tmp.replace(run.params_file)  # atomic: the waiting nodes see it whole or not at all
@@ -369,8 +396,11 @@ def _execute(run: _Run) -> tuple[Path, dict]:
             else:
                 spin_once = lambda t: rclpy.spin_once(node, timeout_sec=t)  # noqa: E731
                 failure = run.children.failure
+            # the rest of the offline work starts once every batch is through: then this
+            # process only waits (for the nodes' summary, and for them to exit)
+            offline = _Background(finish_offline, marks, "offline_done")
             _drive(node, spin_once, failure, run.progress, run.timeout_s, marks,
-                   finish_offline)
+                   offline.start)
             summary = json.loads(node.summary.report_json)
             latency = node.latency_timings() if run.rate > 0.0 else {}
             if container is not None:
@@ -386,17 +416,14 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                 container.destroy()
             rclpy.shutdown()
         marks["nodes_gone"] = time.perf_counter()
+        offline.join()
         report = _merge(deferred["report"], summary, COMPOSED if run.composed else MULTI_PROCESS)
-        models = deferred["models"]
         if run.plots:
             from crash_pipeline.report.html import write_html
-            from crash_pipeline.report.plots import write_plots
-            from crash_pipeline.workflow.diagnose import diagnose_analysis
 
-            # the plots need the arrays; the numbers in the report are the node's
-            diagnosis = diagnose_analysis(analysis, baseline=models.kelvin["kelvin"]) \
-                if models is not None else None
-            files = write_plots(analysis, stage, models, diagnosis)
+            files = [Path(shutil.move(p, stage / p.name)) for p in deferred["figures"]]
+            if "diagnosis" in summary:
+                files += diagnosis_figures(figure_data, stage)
             write_html(report, files, stage / "report.html")
         if not (stage / "results.mcap").is_file():
             raise PipelineError("recorder exited without writing results.mcap")
@@ -407,6 +434,26 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                                          if k in TIMING_KEYS}
         (stage / REPORT).write_text(report_json_text(report), encoding="utf-8")
     return run.out_dir, report
+
+
+def diagnosis_figures(figure_data: Path, folder: Path) -> list[Path]:
+    """The diagnosis figures into ``folder``, drawn from the data the diagnosis node wrote to
+    ``figure_data``; missing or unreadable data are a PipelineError (never a second diagnosis).
+    """
+    import zipfile
+
+    from crash_pipeline.report.figure_data import read_figure_data
+    from crash_pipeline.report.plots import plot_diagnosis_fit, plot_diagnosis_residual
+
+    try:
+        pd, label = read_figure_data(figure_data)
+    except FileNotFoundError:
+        raise PipelineError(f"node diagnosis wrote no figure data ({figure_data})") from None
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
+        raise PipelineError(f"node diagnosis: unreadable figure data {figure_data}: "
+                            f"{err}") from None
+    return [plot_diagnosis_residual(pd, label, folder / "diagnosis_residual.png"),
+            plot_diagnosis_fit(pd, label, folder / "diagnosis_fit.png")]
 
 
 #: report.json's pipeline.timings (wall times of this run; the benchmark reads them too)
@@ -432,41 +479,60 @@ def _pipeline_timings(marks: dict[str, float], clock0: float, n_samples: int
     }
 
 
+class _Background:
+    """``fn`` on a worker thread, from :meth:`start` on; :meth:`join` waits for it (runs it
+    here if it was never started) and raises its error. ``marks[mark]``: when it ended."""
+
+    def __init__(self, fn: Callable[[], None], marks: dict[str, float], mark: str) -> None:
+        self.fn, self.marks, self.mark = fn, marks, mark
+        self.thread: Any = None
+        self.error: list[BaseException] = []
+
+    def start(self) -> None:
+        import threading
+
+        if self.thread is None:
+            self.thread = threading.Thread(target=self._run, name="replay-offline", daemon=True)
+            self.thread.start()
+
+    def _run(self) -> None:
+        try:
+            self.fn()
+        except BaseException as err:  # noqa: BLE001 - raised again by join()
+            self.error.append(err)
+        self.marks[self.mark] = time.perf_counter()
+
+    def join(self) -> None:
+        if self.thread is None:
+            self._run()
+        else:
+            self.thread.join()
+        if self.error:
+            raise self.error[0]
+
+
 def _drive(node, spin_once: Callable[[float], None], failure: Callable[[], str | None],
            progress: bool, timeout_s: float, marks: dict[str, float],
-           while_waiting=None) -> None:
-    """Replay every batch, then wait for the summary; ``while_waiting`` runs on a worker
-    thread from the moment the last batch is recorded, so that the summary is received (and
-    timed) when it comes. ``marks`` receives the instants (perf_counter) of the phases.
+           on_all_recorded: Callable[[], None] | None = None) -> None:
+    """Replay every batch, then wait for the summary; ``on_all_recorded()`` is called once, the
+    moment the last batch is recorded (it must return at once: the summary is received, and
+    timed, when it comes). ``marks`` receives the instants (perf_counter) of the phases.
 
     ``spin_once(timeout_s)`` runs the replay node's callbacks (composed: every node's);
     ``failure()`` names a failed node (composed: it also makes each node's checks).
     """
-    import threading
-
     started = time.monotonic()
     last_print = 0.0
-    worker: threading.Thread | None = None
-    worker_error: list[BaseException] = []
-
-    def offline() -> None:
-        try:
-            while_waiting()
-        except BaseException as err:  # noqa: BLE001 - re-raised on the main thread
-            worker_error.append(err)
-        marks["offline_done"] = time.perf_counter()
 
     def note() -> bool:
         """Note the phases the last spin ended; True once every batch is recorded."""
-        nonlocal worker
         done = node.recorded() >= node.n_batches
         if done and "last_recorded" not in marks:
             # every batch has passed the whole pipeline; what follows is the final summary
             marks["last_recorded"] = time.perf_counter()
             node.last_progress = time.monotonic()
-            if while_waiting is not None:
-                worker = threading.Thread(target=offline, name="replay-offline", daemon=True)
-                worker.start()
+            if on_all_recorded is not None:
+                on_all_recorded()
         if node.summary is not None:
             marks.setdefault("summary", time.perf_counter())
         return done
@@ -505,12 +571,6 @@ def _drive(node, spin_once: Callable[[float], None], failure: Callable[[], str |
         if progress and now - last_print > 0.25:
             node.progress(write)
             last_print = now
-    if worker is None and while_waiting is not None:
-        offline()
-    elif worker is not None:
-        worker.join()
-    if worker_error:
-        raise worker_error[0]
     if progress:
         node.progress(write)
         print(file=sys.stderr)

@@ -39,7 +39,8 @@ def numbers(doc, path=""):
 def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("runs")
     a_dir, analyzed = analyze_bag(POLE, out=tmp / "analyze", plots=False)
-    r1_dir, _ = run_replay(POLE, out=tmp / "replay1", plots=False)
+    # with the plots, and the run's private folder kept (the diagnosis figures' data)
+    r1_dir, _ = run_replay(POLE, out=tmp / "replay1", run_dir=tmp / "run1")
     # the second one paced at real time: the recording must not change
     r2_dir, _ = run_replay(POLE, out=tmp / "replay2", plots=False, batch_size=2000, rate=1.0)
     return a_dir, r1_dir, r2_dir
@@ -91,6 +92,53 @@ def test_report_holds_the_pipeline_timings(runs):
             assert t["batch_latency_ms_p99"] <= 1e3 * t["streaming_s"]
             # paced at real time: the last batch (t = 3.2 s) is not sent before its time
             assert t["streaming_s"] >= 3.2
+
+
+def test_replay_draws_the_diagnosis_from_the_nodes_data(runs, tmp_path):
+    """The replay diagnoses nothing itself: its diagnosis figures are drawn from the data the
+    diagnosis node wrote into the run's folder, and those are analyze's (so are the figures)."""
+    import numpy as np
+
+    from crash_pipeline.report.figure_data import read_figure_data
+    from crash_pipeline.report.plots import (
+        diagnosis_figure_data,
+        plot_diagnosis_fit,
+        plot_diagnosis_residual,
+    )
+    from crash_pipeline.workflow.analyze import analyze_test
+    from crash_pipeline.workflow.replay import FIGURE_DATA
+
+    _, r1, _ = runs
+    got, label = read_figure_data(r1.parent / "run1" / FIGURE_DATA)
+    want, want_label = diagnosis_figure_data(analyze_test(POLE).diagnosis)
+    assert label == want_label
+    assert sorted(got) == sorted(want)
+    for section, values in want.items():
+        assert sorted(got[section]) == sorted(values), section
+        for key, value in values.items():
+            if isinstance(value, np.ndarray):
+                np.testing.assert_allclose(got[section][key], value, rtol=0.0, atol=1e-12,
+                                           err_msg=f"{section}.{key}")
+            elif key == "windows":
+                assert got[section][key] == [list(w) for w in value]
+            else:
+                assert got[section][key] == value, (section, key)
+    for plot in (plot_diagnosis_residual, plot_diagnosis_fit):
+        name = f"{plot.__name__.removeprefix('plot_')}.png"
+        assert plot(want, want_label, tmp_path / name).read_bytes() == (r1 / name).read_bytes()
+    assert (r1 / "report.html").is_file() and (r1 / "models.png").is_file()
+
+
+def test_missing_diagnosis_figure_data_are_a_pipeline_error(tmp_path):
+    """No silent second diagnosis: without the node's data the replay fails, naming them."""
+    from crash_pipeline.workflow.replay import PipelineError, diagnosis_figures
+
+    with pytest.raises(PipelineError, match="node diagnosis wrote no figure data"):
+        diagnosis_figures(tmp_path / "absent.npz", tmp_path)
+    (tmp_path / "torn.npz").write_bytes(b"PK\x03\x04 not a whole zip")
+    with pytest.raises(PipelineError, match="unreadable figure data"):
+        diagnosis_figures(tmp_path / "torn.npz", tmp_path)
+    assert not list(tmp_path.glob("*.png"))
 
 
 def test_replay_honours_the_analysis_config(runs, tmp_path):

@@ -56,10 +56,10 @@ def runs(tmp_path_factory):
     same time (each run has its own domain and namespace)."""
     tmp = tmp_path_factory.mktemp("composed")
     proc = subprocess.Popen([str(EXE), "replay", str(POLE), "--out", str(tmp / "composed"),
-                             "--composed", "--no-plots"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                             "--composed"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
     try:
-        multi_dir, _ = run_replay(POLE, out=tmp / "multi", plots=False, progress=False)
+        multi_dir, _ = run_replay(POLE, out=tmp / "multi", progress=False)
         stdout, stderr = proc.communicate(timeout=600)
     finally:
         if proc.poll() is None:
@@ -93,6 +93,20 @@ def test_composed_report_equals_the_multi_process_one(runs):
     worst = max(abs(cn[k] - mn[k]) / max(abs(mn[k]), 1e-300) for k in mn)
     assert worst <= 1e-9, worst
     assert "kinematics.max_crush_m" in c["pipeline"]["computed_by_nodes"]
+
+
+def test_composed_draws_the_same_figures(runs):
+    """Every figure, the diagnosis ones from the diagnosis node's data in either mode (the
+    replay fails without them), the same to the byte."""
+    _, composed, multi = runs
+    figures = sorted(p.name for p in composed.glob("*.png"))
+    assert figures == sorted(f"{n}.png" for n in (
+        "raw_vs_cfc", "spectra", "kinematics", "global_frame", "pulse_fits", "severity_asi",
+        "severity_head_path", "models", "diagnosis_residual", "diagnosis_fit"))
+    assert sorted(p.name for p in multi.glob("*.png")) == figures
+    for name in figures:
+        assert (composed / name).read_bytes() == (multi / name).read_bytes(), name
+    assert (composed / "report.html").read_bytes() == (multi / "report.html").read_bytes()
 
 
 def test_composed_records_the_same_messages(runs):
