@@ -154,9 +154,9 @@ class PlanarFitProblem(ProblemBase):
         return simulate_planar(self.data, self.t, k, c, effects, self.signals)
 
     def filtered(self, accel: np.ndarray) -> np.ndarray:
+        # both channels in one call (rows filtered alike, the same floats as one by one)
         n, cfc = self.n, self.data.comparison_cfc
-        return np.concatenate([cfc_filter(accel[:n], self.fs, cfc),
-                               cfc_filter(accel[n:], self.fs, cfc)])
+        return cfc_filter(np.reshape(accel, (2, n)), self.fs, cfc).reshape(2 * n)
 
     # -- the steps that differ from the 1D problem ----------------------------------------------
     def _view(self, i: int) -> SimpleNamespace:

@@ -34,6 +34,10 @@ c d' there. Once no corner pushes and the closed-form uniform motion brings neit
 to the barrier within the time window, the rest is closed form (constant velocity and yaw rate).
 Outputs on the caller's time base: cubic Hermite interpolation of the state between steps, the
 forces and accelerations evaluated from the interpolated state.
+
+The stepping and the output stage run compiled (core/native/planar.c, through
+:mod:`.planar_contact_native`) when the kernel is built and both corner laws are the Kelvin law
+or a core ``ForceLaw``; the Python form here is the reference and gives the same floats.
 """
 
 from __future__ import annotations
@@ -46,6 +50,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from crash_pipeline.core.frames import lever_arm_correction
+from crash_pipeline.core.models import planar_contact_native as nat
+from crash_pipeline.core.native import kernel
 from crash_pipeline.errors import CrashInputError
 
 __all__ = [
@@ -199,6 +205,38 @@ def simulate_planar_contact(
     c0, s0 = math.cos(psi0), math.sin(psi0)
     state0 = [-(xf * c0 - yf * s0), -(xf * s0 + yf * c0), psi0, speed_mps * c0, speed_mps * s0, 0.0]
 
+    t_end = float(t_out[-1])
+    lib = kernel("planar")
+    nm = (nat.native_model(lib, laws, (m, iz, xf, yf, xr, yr, mu, v_reg))
+          if lib is not None else None)
+    rows = None
+    if nm is not None:
+        table, n_steps = nat.nodes_native(nm, state0, corners, h_max, t_end, _reentry_time)
+        tn, sn = table[:, nat.NODE_T], table[:, nat.NODE_ST:nat.NODE_F]
+        fa, dmn = table[:, nat.NODE_F:nat.NODE_DM], table[:, nat.NODE_DM:]
+        if tn.size >= 2:
+            rows = nat.outputs_native(nm, table, t_out, mu)
+    else:
+        tn, sn, fa, dmn, n_steps = _nodes_python(
+            laws, m, iz, corners, mu, v_reg, state0, h_max, t_end)
+    return _sample(t_out, tn, sn, fa, dmn, vehicle, laws, rows, mu, v_reg, sensor_position_m,
+                   n_steps)
+
+
+def _nodes_python(
+    laws: tuple[ForceLaw, ForceLaw],
+    m: float,
+    iz: float,
+    corners: tuple[tuple[float, float], tuple[float, float]],
+    mu: float,
+    v_reg: float,
+    state0: list[float],
+    h_max: float,
+    t_end: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+           NDArray[np.float64], int]:
+    """The step nodes (t, state, rhs, (d_max front, rear)) and the step count: the reference."""
+    (xf, yf), (xr, yr) = corners
     law_f, law_r = laws
 
     def rhs(Y: float, psi: float, vX: float, vY: float, r: float, dmf: float, dmr: float
@@ -256,7 +294,6 @@ def simulate_planar_contact(
     def ev(st: tuple[float, ...], dmf: float, dmr: float) -> tuple[float, ...]:
         return rhs(st[1], st[2], st[3], st[4], st[5], dmf, dmr)
 
-    t_end = float(t_out[-1])
     st = tuple(state0)
     dmf = dmr = 0.0
     f0 = ev(st, dmf, dmr)
@@ -313,13 +350,7 @@ def simulate_planar_contact(
                 derivs.append(f0)
                 dmaxs.append((dmf, dmr))
 
-    sn = np.array(states)
-    fa = np.array(derivs)
-    fn = np.column_stack([sn[:, 3:6], fa[:, 0:3]])  # time derivative of the state
-    return _sample(
-        t_out, np.array(times), sn, fn, np.array(dmaxs), vehicle, laws, mu, v_reg,
-        sensor_position_m, n_steps,
-    )
+    return np.array(times), np.array(states), np.array(derivs), np.array(dmaxs), n_steps
 
 
 def _reentry_time(
@@ -359,19 +390,15 @@ def _corner_forces(
     return out
 
 
-def _sample(
+def _interpolate(
     t_out: NDArray[np.float64],
     tn: NDArray[np.float64],
     sn: NDArray[np.float64],
-    fn: NDArray[np.float64],
+    fa: NDArray[np.float64],
     dmn: NDArray[np.float64],
-    vehicle: PlanarVehicle,
-    laws: tuple[ForceLaw, ForceLaw],
-    mu: float,
-    v_reg: float,
-    sensor: tuple[float, float] | None,
-    n_steps: int,
-) -> PlanarContactResult:
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """State rows (X, Y, psi, vX, vY, r) and d_max rows at ``t_out``: the reference."""
+    fn = np.column_stack([sn[:, 3:6], fa[:, 0:3]])  # time derivative of the state
     n = t_out.size
     st = np.empty((n, 6))
     dm = np.zeros((n, 2))
@@ -391,29 +418,58 @@ def _sample(
     st[post] = ((2 * s3 - 3 * s2 + 1) * sn[i] + (s3 - 2 * s2 + s) * h * fn[i]
                 + (-2 * s3 + 3 * s2) * sn[i + 1] + (s3 - s2) * h * fn[i + 1])
     dm[post] = dmn[i]
-    X, Y, psi, vX, vY, r = st.T
+    # contiguous rows: the ufuncs after see the memory layout of the compiled path
+    return np.ascontiguousarray(st.T), np.ascontiguousarray(dm.T)
+
+
+def _sample(
+    t_out: NDArray[np.float64],
+    tn: NDArray[np.float64],
+    sn: NDArray[np.float64],
+    fa: NDArray[np.float64],
+    dmn: NDArray[np.float64],
+    vehicle: PlanarVehicle,
+    laws: tuple[ForceLaw, ForceLaw],
+    rows: NDArray[np.float64] | None,
+    mu: float,
+    v_reg: float,
+    sensor: tuple[float, float] | None,
+    n_steps: int,
+) -> PlanarContactResult:
+    """The outputs at ``t_out`` from the step nodes; ``rows``: the compiled output stage
+    (``planar_contact_native.outputs_native``), None: compute it here (the reference)."""
+    n = t_out.size
     m, iz = vehicle.mass_kg, vehicle.yaw_inertia_kgm2
-    c, sn_ = np.cos(psi), np.sin(psi)
-    FX = np.zeros(n)
-    FY = np.zeros(n)
-    M = np.zeros(n)
-    pens, normals, frictions = [], [], []
-    for (x, y), law, j in zip(
-        (vehicle.front_corner_m, vehicle.rear_corner_m), laws, (0, 1), strict=True
-    ):
-        rX, rY = x * c - y * sn_, x * sn_ + y * c
-        d = Y + rY
-        dd = vY + r * rX
-        N = _corner_forces(law, d, dd, dm[:, j])
-        T = -mu * N * np.tanh((vX - r * rY) / v_reg) if mu else np.zeros(n)
-        FY -= N
-        FX += T
-        M += -rX * N + Y * T
-        pens.append(d)
-        normals.append(N)
-        frictions.append(T)
-    aX, aY, rdot = FX / m, FY / m, M / iz
-    ax_b, ay_b = c * aX + sn_ * aY, -sn_ * aX + c * aY
+    if rows is not None:
+        X, Y, psi, vX, vY, r = rows[0:6]
+        c, sn_ = rows[8], rows[9]
+        pens, normals, frictions = list(rows[10:12]), list(rows[12:14]), list(rows[16:18])
+        ax_b, ay_b, rdot, vx_b, vy_b = rows[18:23]
+    else:
+        cols, dm = _interpolate(t_out, tn, sn, fa, dmn)
+        X, Y, psi, vX, vY, r = cols
+        c, sn_ = np.cos(psi), np.sin(psi)
+        FX = np.zeros(n)
+        FY = np.zeros(n)
+        M = np.zeros(n)
+        pens, normals, frictions = [], [], []
+        for (x, y), law, j in zip(
+            (vehicle.front_corner_m, vehicle.rear_corner_m), laws, (0, 1), strict=True
+        ):
+            rX, rY = x * c - y * sn_, x * sn_ + y * c
+            d = Y + rY
+            dd = vY + r * rX
+            N = _corner_forces(law, d, dd, dm[j])
+            T = -mu * N * np.tanh((vX - r * rY) / v_reg) if mu else np.zeros(n)
+            FY -= N
+            FX += T
+            M += -rX * N + Y * T
+            pens.append(d)
+            normals.append(N)
+            frictions.append(T)
+        aX, aY, rdot = FX / m, FY / m, M / iz
+        ax_b, ay_b = c * aX + sn_ * aY, -sn_ * aX + c * aY
+        vx_b, vy_b = c * vX + sn_ * vY, -sn_ * vX + c * vY
     ax_s = ay_s = None
     if sensor is not None:
         zeros = np.zeros(n)
@@ -431,7 +487,7 @@ def _sample(
     d_f = sn[:, 1] + xf * sf + yf * cf
     dd_f = sn[:, 4] + sn[:, 5] * (xf * cf - yf * sf)
     d_r = sn[:, 1] + xr * sf + yr * cf
-    pushing = (fn[:, 4] != 0.0)
+    pushing = (fa[:, 1] != 0.0)  # the normal forces' sum is not zero
     k_max = int(np.argmax(d_f))
     t_max, d_max = float(tn[k_max]), float(d_f[k_max])
     for a_, b_ in ((k_max - 1, k_max), (k_max, k_max + 1)):
@@ -458,8 +514,8 @@ def _sample(
         yaw_rate_radps=r.copy(),
         yaw_acc_radps2=rdot,
         yaw_rad=psi.copy(),
-        vx_body_mps=c * vX + sn_ * vY,
-        vy_body_mps=-sn_ * vX + c * vY,
+        vx_body_mps=vx_b,
+        vy_body_mps=vy_b,
         x_global_m=X.copy(),
         y_global_m=Y.copy(),
         vx_global_mps=vX.copy(),

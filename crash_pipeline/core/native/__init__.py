@@ -29,6 +29,7 @@ RETURNS: dict[str, dict[str, type]] = {
     "contact1d": {"rk4_one_mass": ctypes.c_long, "rk4_two_masses": ctypes.c_long},
     "stepper": {"kelvin_contact": ctypes.c_long},
     "attitude": {"attitude_steps": ctypes.c_long},
+    "planar": {"planar_run": ctypes.c_long},
 }
 
 
