@@ -21,11 +21,7 @@ from crash_pipeline.core.frames import integrate_attitude
 
 LIB = native.kernel("attitude")
 needs_lib = pytest.mark.skipif(LIB is None,
-                               reason="extension not built (test_the_extension_is_built)")
-
-
-def test_the_extension_is_built():
-    assert LIB is not None, "crash_pipeline.core.native._attitude was not built (pip install -e .)"
+                               reason="extension not built (test_native_kernels.py)")
 
 
 def _both(*args):

@@ -16,19 +16,7 @@ from hypothesis import strategies as st
 from crash_pipeline.core import iso18571, native
 
 LIB = native.kernel("dtw")
-needs_lib = pytest.mark.skipif(LIB is None, reason="extension not built (see the first test)")
-
-
-def test_the_extension_is_built():
-    # make setup builds it; without it every rating silently runs the slow reference
-    assert LIB is not None, "crash_pipeline.core.native._dtw was not built (pip install -e .)"
-
-
-def test_the_environment_switch_selects_the_reference(monkeypatch):
-    monkeypatch.setenv(native.ENV, "0")
-    assert native.kernel("dtw") is None
-    monkeypatch.setenv(native.ENV, "1")
-    assert native.kernel("dtw") is LIB
+needs_lib = pytest.mark.skipif(LIB is None, reason="extension not built (test_native_kernels.py)")
 
 
 def _same_dtw(lib, x, y, band):

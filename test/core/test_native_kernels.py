@@ -9,6 +9,7 @@ damping) and random second masses, and must agree to the bit.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,16 +23,28 @@ from crash_pipeline.core.effects.force_law import ForceLaw, force_law
 LIB = native.kernel("contact1d")
 
 
-def test_the_extension_is_built():
-    # make setup builds it; without it every simulation silently runs the slow reference
-    assert LIB is not None, "crash_pipeline.core.native._contact1d was not built (pip install -e .)"
+#: every kernel source of core/native (setup.py builds one extension per file)
+KERNELS = sorted(p.stem for p in Path(native.__file__).parent.glob("*.c"))
 
 
-def test_the_environment_switch_selects_the_reference(monkeypatch):
+def test_every_kernel_source_is_known():
+    assert set(KERNELS) >= {"contact1d", "planar", "stepper", "attitude", "dtw"}
+
+
+@pytest.mark.parametrize("name", KERNELS)
+def test_the_extension_is_built(name):
+    # make setup builds them; without one, its callers silently run the slow reference
+    assert native.kernel(name) is not None, \
+        f"crash_pipeline.core.native._{name} was not built (pip install -e .)"
+
+
+@pytest.mark.parametrize("name", KERNELS)
+def test_the_environment_switch_selects_the_reference(name, monkeypatch):
+    lib = native.kernel(name)
     monkeypatch.setenv(native.ENV, "0")
-    assert native.kernel("contact1d") is None
+    assert native.kernel(name) is None
     monkeypatch.setenv(native.ENV, "1")
-    assert native.kernel("contact1d") is LIB
+    assert native.kernel(name) is lib
 
 
 laws = st.builds(

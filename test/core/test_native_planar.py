@@ -28,19 +28,7 @@ from crash_pipeline.core.models.planar_contact import (
 
 LIB = native.kernel("planar")
 needs_lib = pytest.mark.skipif(LIB is None, reason="extension not built "
-                                                   "(test_the_extension_is_built)")
-
-
-def test_the_extension_is_built():
-    # make setup builds it; without it every planar simulation silently runs the slow reference
-    assert LIB is not None, "crash_pipeline.core.native._planar was not built (pip install -e .)"
-
-
-def test_the_environment_switch_selects_the_reference(monkeypatch):
-    monkeypatch.setenv(native.ENV, "0")
-    assert native.kernel("planar") is None
-    monkeypatch.setenv(native.ENV, "1")
-    assert native.kernel("planar") is LIB
+                                                   "(test_native_kernels.py)")
 
 
 vehicles = st.builds(

@@ -21,11 +21,7 @@ from crash_pipeline.core.models import Kelvin1D, KelvinStepper, kelvin_closed_fo
 
 LIB = native.kernel("stepper")
 needs_lib = pytest.mark.skipif(LIB is None,
-                               reason="extension not built (test_the_extension_is_built)")
-
-
-def test_the_extension_is_built():
-    assert LIB is not None, "crash_pipeline.core.native._stepper was not built (pip install -e .)"
+                               reason="extension not built (test_native_kernels.py)")
 
 
 def _stream(k, c, m, v0, t, cuts, unilateral=True, model=None):
