@@ -30,6 +30,7 @@ import numpy as np
 import rclpy
 from crash_pipeline_msgs.msg import Ack
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import (
     InvalidParameterTypeException,
     InvalidParameterValueException,
@@ -51,6 +52,24 @@ EXIT_FAILED = 3       # a pipeline fault: gap, stall, no peer, bad data, bad par
 EXIT_INTERRUPTED = 130
 
 INF = math.inf
+
+
+def quiet_publisher() -> dict:
+    """``create_publisher`` keywords for a pipeline topic without rclpy's QoS event handlers.
+
+    By default every publisher and subscription gets two (incompatible QoS, incompatible type:
+    a warning in the log), and the executor walks each of them in Python at every
+    ``spin_once``, a dozen times per batch and node. Without them the pole sample streamed
+    through the composed nodes in 0.66 s instead of 1.09 s (median of 3, one session). The
+    pipeline's topics are private to its run (a namespace and a DDS domain of its own, one QoS
+    and one type each): there is nobody whose mismatch those handlers would report.
+    """
+    return {"event_callbacks": PublisherEventCallbacks(use_default_callbacks=False)}
+
+
+def quiet_subscription() -> dict:
+    """``create_subscription`` keywords without the QoS event handlers (``quiet_publisher``)."""
+    return {"event_callbacks": SubscriptionEventCallbacks(use_default_callbacks=False)}
 
 
 def to_array(values: np.ndarray) -> array.array:
@@ -160,7 +179,7 @@ class PipelineNode(Node):
         self._specs: dict[str, Param] = {}
         for spec in COMMON_PARAMETERS + self.PARAMETERS:
             self.declare(spec)
-        self._ack_pub = self.create_publisher(Ack, "acks", LOSSLESS)
+        self._ack_pub = self.create_publisher(Ack, "acks", LOSSLESS, **quiet_publisher())
         self._acks_needed = self.value("subscribers.acks")
         self.failure: str | None = None
         self.done = False
@@ -171,9 +190,9 @@ class PipelineNode(Node):
         self.inputs: list[str] = []
         self._subs: list = []
         self._outputs: list[tuple[object, int]] = []  # (publisher, matched subscribers needed)
-        #: what run_at_end's workers finished: (then, result), or the exception raised. No
-        #: guard condition (the EventsExecutor has none): the spin loop looks here instead.
-        self._end_results: list = []
+        self._end_result: tuple[Callable[[Any], None], Any] | None = None
+        self._end_error: BaseException | None = None
+        self._end_done = self.create_guard_condition(self._on_end_work_done)
 
     # -- parameters ---------------------------------------------------------------------
     def declare(self, spec: Param) -> None:
@@ -208,7 +227,7 @@ class PipelineNode(Node):
     # -- topics ---------------------------------------------------------------------------
     def output(self, msg_type, topic: str):
         """A lossless output; ``subscribers.<topic>`` (default 1) readers must match first."""
-        pub = self.create_publisher(msg_type, topic, LOSSLESS)
+        pub = self.create_publisher(msg_type, topic, LOSSLESS, **quiet_publisher())
         self.declare(subscribers_param(topic))
         self._outputs.append((pub, self.value(f"subscribers.{topic}")))
         return pub
@@ -226,7 +245,8 @@ class PipelineNode(Node):
             except Exception as err:  # noqa: BLE001 - a node reports and exits, never hangs
                 self.fail(f"{type(err).__name__}: {err}")
 
-        sub = self.create_subscription(msg_type, topic, wrapped, LOSSLESS, raw=raw)
+        sub = self.create_subscription(msg_type, topic, wrapped, LOSSLESS, raw=raw,
+                                       **quiet_subscription())
         self._subs.append(sub)
         return sub
 
@@ -280,33 +300,35 @@ class PipelineNode(Node):
 
     def run_at_end(self, work: Callable[[], Any], then: Callable[[Any], None]) -> None:
         """Run the end-of-run ``work`` on a worker thread, then ``then(result)`` on the
-        executor's thread (where the node publishes; ``deliver_end_of_run``): the callback that
-        saw the last input returns at once."""
+        executor (where the node publishes): the callback that saw the last input returns
+        at once."""
         self.begin_finish()
 
         def target() -> None:
             try:
-                done: tuple | BaseException = (then, work())
+                self._end_result = (then, work())
             except Exception as err:  # noqa: BLE001 - reported on the executor's thread
-                done = err
-            self._end_results.append(done)
+                self._end_error = err
+            try:
+                self._end_done.trigger()
+            except Exception:  # noqa: BLE001 - the node was destroyed meanwhile (run stopped)
+                pass
 
         threading.Thread(target=target, name=f"{self.get_name()}-end-of-run",
                          daemon=True).start()
 
-    def deliver_end_of_run(self) -> None:
-        """Pass what ``run_at_end``'s workers finished to their ``then`` (on the calling thread,
-        the executor's: the spin loop calls this after every ``spin_once``)."""
-        while self._end_results:
-            done = self._end_results.pop(0)
-            if isinstance(done, BaseException):
-                self.fail(f"end of run: {type(done).__name__}: {done}")
-                continue
-            then, result = done
-            try:
-                then(result)
-            except Exception as err:  # noqa: BLE001 - a node reports and exits, never hangs
-                self.fail(f"end of run: {type(err).__name__}: {err}")
+    def _on_end_work_done(self) -> None:
+        if self._end_error is not None:
+            err, self._end_error = self._end_error, None
+            self.fail(f"end of run: {type(err).__name__}: {err}")
+            return
+        if self._end_result is None:
+            return
+        (then, result), self._end_result = self._end_result, None
+        try:
+            then(result)
+        except Exception as err:  # noqa: BLE001 - a node reports and exits, never hangs
+            self.fail(f"end of run: {type(err).__name__}: {err}")
 
 
 class NodeWatch:
@@ -325,12 +347,11 @@ class NodeWatch:
 
     def check(self, now: float) -> None:
         node = self.node
-        node.deliver_end_of_run()
         if not self.discovered:
             if node.ready():
                 self.discovered = True
-                # logged first: rclpy's logger looks its caller up on the file system (tens of
-                # ms on a busy machine), which must not delay the first batch
+                # logged first: rclpy's first log call in a process looks its caller up through
+                # every loaded module's file (~160 ms of CPU), which must not delay the first batch
                 node.get_logger().info(f"ready: inputs {', '.join(node.inputs)} matched")
                 node.ack(READY)
                 node.last_input = now
@@ -348,38 +369,14 @@ class NodeWatch:
                       "(stalled peer?)")
 
 
-#: ``single``: spin a node process with rclpy's SingleThreadedExecutor instead of the
-#: EventsExecutor (its C++ form, rclpy.experimental)
-EXECUTOR_ENV = "CRASH_PIPELINE_NODE_EXECUTOR"
-
-
-def node_executor():
-    """The executor a node process spins with: rclpy's EventsExecutor, whose wait and dispatch
-    run in C++. The Python SingleThreadedExecutor rebuilds its wait set in Python at every
-    ``spin_once``: a node took twice the CPU per message with it (0.9 against 0.4 ms, small
-    messages, a loaded machine), and a batch is ten messages through the nodes.
-    ``CRASH_PIPELINE_NODE_EXECUTOR=single`` (or an rclpy without it) gives the
-    SingleThreadedExecutor."""
-    if os.environ.get(EXECUTOR_ENV, "events") != "single":
-        try:
-            from rclpy.experimental import EventsExecutor
-        except ImportError:
-            pass
-        else:
-            return EventsExecutor()
-    return SingleThreadedExecutor()
-
-
 def spin_node(node: PipelineNode) -> int:
     """Spin until the node is done (0) or has failed (3); ``node.failure`` says why."""
-    executor = node_executor()
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     watch = NodeWatch(node)
     try:
         while True:
-            # in the end phase, look for the end-of-run work's result more often
-            executor.spin_once(timeout_sec=0.02 if node.finishing_since is None else 0.005)
-            node.deliver_end_of_run()
+            executor.spin_once(timeout_sec=0.02)
             if node.failure is not None:
                 return EXIT_FAILED
             if node.done:

@@ -20,7 +20,7 @@ from rclpy.parameter import Parameter
 from crash_pipeline.core.record import AXIS_INDEX, CrashTest
 from crash_pipeline.errors import CrashInputError
 from crash_pipeline.nodes import cdr
-from crash_pipeline.nodes.common import READY, Param
+from crash_pipeline.nodes.common import READY, Param, quiet_publisher, quiet_subscription
 from crash_pipeline.nodes.qos import LOSSLESS
 
 
@@ -98,10 +98,11 @@ class ReplayNode(Node):
         self.acked: dict[str, int] = {}
         self.last_progress = time.monotonic()
         self.summary: Summary | None = None
-        self.pub = self.create_publisher(SampleBatch, "raw", LOSSLESS)
+        self.pub = self.create_publisher(SampleBatch, "raw", LOSSLESS, **quiet_publisher())
         self.create_subscription(Ack, "acks", lambda raw: self._on_ack(cdr.decode("Ack", raw)),
-                                 LOSSLESS, raw=True)
-        self.create_subscription(Summary, "summary", self._on_summary, LOSSLESS)
+                                 LOSSLESS, raw=True, **quiet_subscription())
+        self.create_subscription(Summary, "summary", self._on_summary, LOSSLESS,
+                                 **quiet_subscription())
         self.clock_pub = None
         if self.get_parameter("clock").value:
             from rosgraph_msgs.msg import Clock
