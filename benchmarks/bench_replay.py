@@ -10,11 +10,13 @@ shutdown (summary to every node gone) and the total. Zero loss is checked by the
 sample count. ``--rate 1`` adds the batch latency (p50 / p99) and the late batches;
 ``--analyze`` also times the offline ``analyze`` for the replay/analyze ratio; the composed
 wall time over the default's ends each batch size. ``--composed-executor multi`` spins the
-composed nodes with a ``MultiThreadedExecutor`` (default: single-threaded). Figures are measured
+composed nodes with a ``MultiThreadedExecutor`` (default: single-threaded); ``--window N`` sets
+the flow control's batches in flight (default 8: on the pole sample 2 and 32 streamed slower,
+32 because the diagnosis of the record then starts with the first batches). Figures are measured
 in this run (a loaded machine shifts them all: compare ratios of one run); nothing is asserted.
 
     python benchmarks/bench_replay.py [--runs 3] [--batch 500 2000 5000] [--rate 1] [--analyze]
-        [--mode multi_process composed] [--composed-executor single|multi]
+        [--mode multi_process composed] [--composed-executor single|multi] [--window 8]
 """
 
 from __future__ import annotations
@@ -48,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
                     default=[MULTI_PROCESS, COMPOSED], help="pipeline modes to time")
     ap.add_argument("--composed-executor", choices=tuple(EXECUTORS), default=DEFAULT_EXECUTOR,
                     help="executor of the composed nodes")
+    ap.add_argument("--window", type=int, default=None,
+                    help="flow control: batches in flight ahead of the recorder (default: "
+                         "run_replay's)")
     args = ap.parse_args(argv)
 
     from crash_pipeline import read_test
@@ -56,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     from crash_pipeline.workflow.replay import run_replay
 
     container.DEFAULT_EXECUTOR = args.composed_executor
+    window = {} if args.window is None else {"window": args.window}
 
     test = read_test(POLE)
     n_ch = len(test.accel_axes) * 2 + len(test.gyro_axes)
@@ -81,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
                     t0 = time.perf_counter()
                     _, report = run_replay(POLE, out=out, plots=False, batch_size=batch,
                                            rate=args.rate, progress=False,
-                                           composed=mode == COMPOSED)
+                                           composed=mode == COMPOSED, **window)
                     wall = time.perf_counter() - t0
                     got = read_results(out)["/crash_pipeline/kinematics"]
                     row = dict(report["pipeline"]["timings"], wall_s=wall,
