@@ -20,6 +20,7 @@ from crash_pipeline.core import diagnosis as dx
 from crash_pipeline.core import effects as fx
 from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.cg import cg_acceleration
+from crash_pipeline.core.effects.base import ENVIRONMENT
 from crash_pipeline.core.kinematics import integrate_kinematics
 from crash_pipeline.core.metrics import Comparison, compare
 from crash_pipeline.core.record import CrashTest
@@ -204,8 +205,20 @@ def diagnose_data(data: dx.DiagnosisData, k_n_per_m: float, c_ns_per_m: float, t
     before = _compare(fs, cfc, w, base_resp, ax60, vel, crush, True)
     after = _compare(fs, cfc, w, fin_resp, ax60, vel, crush, True)
     if res.selected and not after.rmse_accel_g < before.rmse_accel_g:
+        env = environment_only(res)
         _withdraw(res, before.rmse_accel_g, after.rmse_accel_g)
         fin_resp, after, after_u = base_resp, before, before_u
+        if env is not None:
+            env_resp = sim(env.k_n_per_m, env.c_ns_per_m, env.params)
+            env_after = _compare(fs, cfc, w, env_resp, ax60, vel, crush, True)
+            if env_after.rmse_accel_g < before.rmse_accel_g:
+                after_u = _compare(fs, cfc, w, env_resp, ax60, vel, crush, False)
+                fin_resp, after = env_resp, env_after
+                domain = fx.simulate(res.t_domain_s, data.mass_kg, data.v0_mps, env.k_n_per_m,
+                                     env.c_ns_per_m, env.params,
+                                     yaw_rate_radps=_on(res.t_domain_s, data.t_s,
+                                                        data.yaw_rate_radps))
+                _keep_environment(res, env, cfc_filter(domain.accel_mps2, fs, cfc))
     expl = dx.explain(res, _metrics(before), _metrics(after))
     res.explanation = expl
     return Diagnosis(test_id=test_id, result=res, before=before, after=after,
@@ -225,6 +238,32 @@ def _withdraw(res: dx.DiagnosisResult, before_g: float, after_g: float) -> None:
     res.selected = ()
     res.final = res.baseline_refit
     res.final_accel_mps2 = res.baseline_accel_mps2
+
+
+def environment_only(res: dx.DiagnosisResult) -> dx.CandidateFit | None:
+    """The selection's part that acts outside the contact (a drag), fitted alone, or None."""
+    env = tuple(e for e in res.selected if fx.effect(e).kind == ENVIRONMENT)
+    if not env:
+        return None
+    return next((f for f in res.candidates if f.effects == env and not f.context), None)
+
+
+def _keep_environment(res: dx.DiagnosisResult, env: dx.CandidateFit,
+                      final_accel_mps2: np.ndarray) -> None:
+    """After a withdrawal: keep what acts outside the contact when it alone does not fit the
+    event window worse (it describes the car after the crash, not the crash)."""
+    res.caveats.append(f"{' + '.join(env.effects)} alone does not fit the event window worse "
+                       "than the baseline: it is kept.")
+    res.selected = env.effects
+    res.final = env
+    res.final_accel_mps2 = final_accel_mps2
+
+
+def _on(t_new: np.ndarray, t: np.ndarray, y: np.ndarray | None) -> np.ndarray | None:
+    """``y`` (on ``t``) at the samples ``t_new`` of the same time base, or None."""
+    if y is None:
+        return None
+    return np.asarray(y)[np.searchsorted(t, t_new)]
 
 
 def _metrics(c: Comparison) -> dict[str, float]:

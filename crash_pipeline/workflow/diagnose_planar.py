@@ -10,6 +10,7 @@ the same machinery as the 1D diagnosis.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -19,7 +20,13 @@ from crash_pipeline.core import diagnosis as dx
 from crash_pipeline.core import effects as fx
 from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.cg import cg_acceleration
-from crash_pipeline.core.diagnosis.planar import PlanarDiagnosisData, simulate_planar
+from crash_pipeline.core.diagnosis.data import Mismatch
+from crash_pipeline.core.diagnosis.planar import (
+    SECONDARY_MARGIN_S,
+    PlanarDiagnosisData,
+    secondary_contact_s,
+    simulate_planar,
+)
 from crash_pipeline.core.frames import integrate_planar
 from crash_pipeline.core.identification.planar_contact import fit_planar_contact
 from crash_pipeline.core.metrics import Comparison, compare
@@ -76,15 +83,30 @@ def planar_diagnosis_data(test: CrashTest, cfg: AnalysisConfig, contact_time_s: 
     v0 = float(impact_speed_mps)
     fit = fit_planar_contact(vehicle, v0, angle, t_rel[sl], ax60[sl], ay60[sl], yaw[sl],
                              window_s=(0.0, cfg.event_window_s),
-                             filter=lambda x: cfc_filter(x, rate, cfg.total_vehicle_cfc))
+                             filter=lambda x: cfc_filter(x, rate, cfg.total_vehicle_cfc),
+                             fit_rear_ratio=True,
+                             fit_yaw_inertia="yaw_inertia_kgm2" in geo.estimated)
+    notes = [f"The baseline's rear-corner element is {fit.rear_stiffness_ratio:.2f} x the "
+             "front's (identified with k and c: a car's tail is not built like its front)."]
+    if "yaw_inertia_kgm2" in geo.estimated:
+        notes.append(f"Yaw inertia identified from the record: {fit.yaw_inertia_kgm2:.0f} kg m^2 "
+                     f"(the mass-based estimate, {vehicle.yaw_inertia_kgm2:.0f} kg m^2, was "
+                     "its start).")
+    vehicle = dataclasses.replace(vehicle, rear_stiffness_ratio=fit.rear_stiffness_ratio,
+                                  yaw_inertia_kgm2=fit.yaw_inertia_kgm2)
     sim = fit.simulation
+    second = secondary_contact_s(t_rel[sl], ax60[sl], ay60[sl],
+                                 sim.normal_force_front_n + sim.normal_force_rear_n)
+    window = float(cfg.event_window_s)
+    if second is not None:
+        window = min(window, second[0] - SECONDARY_MARGIN_S)
     data = PlanarDiagnosisData(
         t_s=t_rel, accel_x_mps2=ax60, accel_y_mps2=ay60, accel_x_hf_mps2=ax,
         accel_y_hf_mps2=ay, yaw_rate_radps=yaw, sample_rate_hz=float(rate),
         mass_kg=float(p.vehicle_mass_kg), v0_mps=v0, impact_angle_deg=angle, vehicle=vehicle,
         max_crush_m=float(sim.max_penetration_m), t_max_crush_s=float(sim.t_max_penetration_s),
-        event_window_s=float(cfg.event_window_s), comparison_cfc=int(cfg.total_vehicle_cfc),
-        mirrored=mirrored, geometry_note=note)
+        event_window_s=window, comparison_cfc=int(cfg.total_vehicle_cfc),
+        mirrored=mirrored, geometry_note=note, notes=notes, secondary_contact_s=second)
     return data, float(fit.k_n_per_m), float(fit.c_ns_per_m)
 
 
@@ -119,11 +141,30 @@ def _combined(fs: float, w: np.ndarray, model: dict[str, np.ndarray],
 def diagnose_planar(test: CrashTest, cfg: AnalysisConfig, contact_time_s: float,
                     impact_speed_mps: float, **kwargs):
     """Run the planar diagnosis on one oblique test (a ``workflow.diagnose.Diagnosis``)."""
-    from crash_pipeline.workflow.diagnose import Diagnosis, _metrics, _withdraw
+    from crash_pipeline.workflow.diagnose import (
+        Diagnosis,
+        _keep_environment,
+        _metrics,
+        _withdraw,
+        environment_only,
+    )
 
     t0 = time.perf_counter()
     data, k0, c0 = planar_diagnosis_data(test, cfg, contact_time_s, impact_speed_mps)
+    second = data.secondary_contact_s
+    if second is not None:
+        kwargs["domain_end_s"] = min(float(kwargs.get("domain_end_s", 0.4)),
+                                     second[0] - SECONDARY_MARGIN_S)
     res = dx.diagnose(data, k0, c0, **kwargs)
+    if second is not None:
+        res.mismatch.append(Mismatch(
+            channel="accel_cfc60", t_start_s=second[0], t_end_s=second[1],
+            kind="secondary contact",
+            note=(f"a later contact ({second[0] * 1e3:.0f}-{second[1] * 1e3:.0f} ms) that the "
+                  "baseline does not make: the car swings back into the barrier, which hangs "
+                  "on the tyres the model has not got; the attribution and the comparison "
+                  f"end {SECONDARY_MARGIN_S * 1e3:.0f} ms before it"),
+            peak_sigma=float("nan"), mean_residual_g=float("nan")))
     t_rel = data.t_s
     sl = (t_rel >= min(-0.03, t_rel[0])) & (t_rel <= data.event_window_s + 0.05)
     tt = t_rel[sl]
@@ -157,10 +198,25 @@ def diagnose_planar(test: CrashTest, cfg: AnalysisConfig, contact_time_s: float,
     before_u = _combined(fs, w, as_measured(base_resp, False), measured)
     after_u = _combined(fs, w, as_measured(fin_resp, False), measured)
     if res.selected and not after.rmse_accel_g < before.rmse_accel_g:
+        env = environment_only(res)
         _withdraw(res, before.rmse_accel_g, after.rmse_accel_g)
         fin_resp, after, after_u = base_resp, before, before_u
+        if env is not None:
+            env_resp = simulate_planar(data, tt, env.k_n_per_m, env.c_ns_per_m, env.params,
+                                       signals)
+            env_after = _combined(fs, w, as_measured(env_resp, True), measured)
+            if env_after.rmse_accel_g < before.rmse_accel_g:
+                fin_resp, after = env_resp, env_after
+                after_u = _combined(fs, w, as_measured(env_resp, False), measured)
+                td = res.t_domain_s
+                yd = data.yaw_rate_radps[np.searchsorted(data.t_s, td)]
+                dom = simulate_planar(data, td, env.k_n_per_m, env.c_ns_per_m, env.params,
+                                      fx.Signals(yd, np.gradient(yd, td)))
+                _keep_environment(res, env, np.concatenate(
+                    [cfc_filter(dom.accel_x_mps2, fs, cfc), cfc_filter(dom.accel_y_mps2, fs, cfc)]))
     if data.mirrored:                  # report the parameters of the real (unmirrored) test
-        for f in [*res.candidates, *res.combinations, res.final, res.baseline_refit]:
+        fits = [*res.candidates, *res.combinations, res.final, res.baseline_refit]
+        for f in {id(f): f for f in fits}.values():     # each once: the final is one of them
             f.params = {e: fx.effect(e).mirror(p) for e, p in f.params.items()}
     expl = dx.explain(res, _metrics(before), _metrics(after))
     res.explanation = expl

@@ -179,3 +179,41 @@ def test_geometry_estimates_from_mass() -> None:
     assert "yaw_inertia_kgm2" not in g2.estimated and "vehicle_length_m" in g2.estimated
     assert estimate_vehicle_geometry(1000.0, yaw_inertia_kgm2=1.0, vehicle_length_m=4.0,
                                      vehicle_width_m=1.7, cg_to_front_m=1.8).estimated == ()
+
+
+def test_identification_recovers_a_softer_tail_and_the_yaw_inertia() -> None:
+    # the record's car: its tail element 0.55 x the front's, yaw inertia 1.3 x what is stated
+    true = PlanarVehicle(893.0, 1.3 * VEH.yaw_inertia_kgm2, VEH.length_m, VEH.width_m,
+                         VEH.cg_to_front_m, rear_stiffness_ratio=0.55)
+    t = np.arange(-0.01, 0.3, 5e-4)
+    clean = simulate_planar_contact(true, V0, ANGLE, 8.0e5, 6000.0, t)
+    assert np.max(clean.normal_force_rear_n) > 0.0          # there is a tail slap
+    rng = np.random.default_rng(7)
+    ax = clean.ax_cg_mps2 + rng.normal(0.0, 5.0, t.size)
+    ay = clean.ay_cg_mps2 + rng.normal(0.0, 5.0, t.size)
+    r = clean.yaw_rate_radps + rng.normal(0.0, 0.05, t.size)
+    same = fit_planar_contact(VEH, V0, ANGLE, t, ax, ay, r, window_s=(0.0, 0.3))
+    fit = fit_planar_contact(VEH, V0, ANGLE, t, ax, ay, r, window_s=(0.0, 0.3),
+                             fit_rear_ratio=True, fit_yaw_inertia=True)
+    assert fit.rear_stiffness_ratio == pytest.approx(0.55, rel=0.05)
+    assert fit.yaw_inertia_kgm2 == pytest.approx(true.yaw_inertia_kgm2, rel=0.05)
+    assert fit.k_n_per_m == pytest.approx(8.0e5, rel=0.05)
+    # the stated car with one element at both corners cannot follow the tail slap
+    assert fit.rmse["ay"] < 0.5 * same.rmse["ay"]
+    assert same.rear_stiffness_ratio == 1.0 and same.yaw_inertia_kgm2 == VEH.yaw_inertia_kgm2
+
+
+def test_rear_ratio_scales_the_tail_element_only() -> None:
+    t = np.arange(0.0, 0.3, 1e-4)
+    one = simulate_planar_contact(VEH, V0, ANGLE, 8.0e5, 6000.0, t)
+    half = simulate_planar_contact(
+        PlanarVehicle(893.0, 1200.0, 3.64, 1.56, 1.54, rear_stiffness_ratio=0.5),
+        V0, ANGLE, 8.0e5, 6000.0, t)
+    front = one.normal_force_rear_n == 0.0
+    first = t < 0.6 * one.separation_time_s
+    # the front contact is the same until the tail touches; the tail slap is softer
+    assert np.array_equal(one.normal_force_front_n[first & front],
+                          half.normal_force_front_n[first & front])
+    assert np.max(half.normal_force_rear_n) < 0.85 * np.max(one.normal_force_rear_n)
+    with pytest.raises(Exception, match="rear_stiffness_ratio"):
+        PlanarVehicle(893.0, 1200.0, 3.64, 1.56, 1.54, rear_stiffness_ratio=0.0)

@@ -7,7 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-MISMATCH_KINDS = ("timing", "size", "shape", "rebound", "post-crash drift", "pre-impact")
+MISMATCH_KINDS = ("timing", "size", "shape", "rebound", "post-crash drift", "pre-impact",
+                  "secondary contact")
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,11 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
     q_starts = [q_start(st) for st in start_list]
     nfev = 0
     if len(q_starts) > 1 and p.screen_starts:
-        # expensive models: optimise from the best start only (one simulation per start)
+        # expensive models: optimise from the best start only (one simulation per start).
+        # The effect at its neutral values (the reference model) is screened too, so that a
+        # fit never ends worse than the model it extends when every start is far off.
+        own = {s.name: s.neutral for nm, s in specs if nm in names}
+        q_starts.append(q_start({**start_list[0], **own}))
         costs = []
         for q0 in q_starts:
             r = fun(q0)

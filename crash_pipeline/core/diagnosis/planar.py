@@ -30,9 +30,16 @@ from crash_pipeline.core.diagnosis.problem import ProblemBase
 from crash_pipeline.core.effects.force_law import force_law
 from crash_pipeline.core.effects.registry import ordered
 from crash_pipeline.core.models.planar_contact import PlanarVehicle, simulate_planar_contact
+from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 from crash_pipeline.errors import CrashInputError
 
 CHANNELS = ("x", "y")
+#: the planar baseline's discrepancy as a fraction of its own acceleration (noise model)
+MODEL_DISCREPANCY = 0.05
+#: a pulse of the record: resultant CFC 60 acceleration above this (5 ms mean)
+PULSE_G = 1.0
+#: how long before a secondary contact the objective ends (the CFC 60 filter's reach)
+SECONDARY_MARGIN_S = 0.01
 #: RK4 step of the diagnosis' simulations: 0.5 ms resolves contact frequencies up to
 #: ~100 Hz to far below the noise, at half the cost of the model's default
 STEP_S = 5e-4
@@ -63,6 +70,9 @@ class PlanarDiagnosisData:
     mirrored: bool = False
     geometry_note: str = ""
     notes: list[str] = field(default_factory=list)
+    #: start of a later contact the baseline does not make (None: none); the objective ends
+    #: SECONDARY_MARGIN_S before it
+    secondary_contact_s: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -119,6 +129,36 @@ def simulate_planar(data: PlanarDiagnosisData, t_s: np.ndarray, k: float, c: flo
     return PlanarEffectResponse(np.asarray(t_s, float), channels["x"], channels["y"], r)
 
 
+def secondary_contact_s(t_s: np.ndarray, ax_mps2: np.ndarray, ay_mps2: np.ndarray,
+                        model_force_n: np.ndarray) -> tuple[float, float] | None:
+    """(start, end) (s from contact) of the record's first pulse after the baseline's last
+    contact, or None. Such a later contact (the car swinging back into the barrier) depends on all
+    that came before and on the tyres, which the model has not got: no catalogue effect is
+    judged on it, so the objective ends before it."""
+    t = np.asarray(t_s, float)
+    dt = float(np.median(np.diff(t)))
+    w = max(1, int(round(0.005 / dt)))
+    kern = np.ones(w) / w
+    mag = np.hypot(np.convolve(ax_mps2, kern, "same"), np.convolve(ay_mps2, kern, "same"))
+    pushing = np.flatnonzero(np.asarray(model_force_n) > 0.0)
+    if pushing.size == 0:
+        return None
+    t_last = float(t[pushing[-1]])
+    # the record's pulse that overlaps the model's last contact has to end first
+    after = t > t_last
+    quiet = after & (mag < PULSE_G * G)
+    if not np.any(quiet):
+        return None
+    t_quiet = float(t[np.argmax(quiet)])
+    later = np.flatnonzero((t > t_quiet) & (mag >= PULSE_G * G))
+    if not later.size:
+        return None
+    i0 = int(later[0])
+    ends = np.flatnonzero(mag[i0:] < PULSE_G * G)
+    i1 = i0 + int(ends[0]) if ends.size else t.size - 1
+    return float(t[i0]), float(t[i1])
+
+
 class PlanarFitProblem(ProblemBase):
     """Simulate, filter and compare both channels on the fit domain (stacked x then y)."""
 
@@ -173,12 +213,20 @@ class PlanarFitProblem(ProblemBase):
             parts.append(estimate_noise(self._view(i), b60[s], b180[s]))  # type: ignore
         n = int(self.idx.size)
         corr = parts[0].corr_samples
-        return Noise(sigma_mps2=np.concatenate([q.sigma_mps2 for q in parts]),
+        sigma = np.concatenate([q.sigma_mps2 for q in parts])
+        # the lumped model's own discrepancy: a two-corner rigid car has no tyres, no side
+        # bulge, no yaw damping, so it cannot be exact to the noise during contact; a
+        # fraction of its own pulse is added in quadrature, so that what it cannot be does
+        # not pass for a catalogue effect
+        sigma = np.sqrt(sigma ** 2 + (MODEL_DISCREPANCY * b60) ** 2)
+        return Noise(sigma_mps2=sigma,
                      sigma_rest_mps2=float(np.mean([q.sigma_rest_mps2 for q in parts])),
                      sigma_crash_median_mps2=float(np.nanmean(
                          [q.sigma_crash_median_mps2 for q in parts])),
                      corr_samples=corr, n=n, n_eff=n / corr,
-                     method="per channel (x, y): " + parts[0].method)
+                     method="per channel (x, y): " + parts[0].method
+                     + f" + {MODEL_DISCREPANCY:.0%} of the baseline's acceleration (the lumped"
+                     " model's discrepancy)")
 
     def locate(self, b60: np.ndarray, sigma: np.ndarray, z_locate: float) -> list[Mismatch]:
         out: list[Mismatch] = []

@@ -35,6 +35,10 @@ def _preferred(fits: list[CandidateFit], ic_threshold: float,
     top = next((f for f in fits if f.delta_ic > ic_threshold), None)
     if top is None or not fx.effect(added(top)).is_sensor_effect:
         return top
+    alikes = fx.effect(added(top)).look_alikes(top.params[added(top)])
+    alike = next((f for f in fits if added(f) in alikes and f.delta_ic > ic_threshold), None)
+    if alike is not None:
+        return alike
     physical = next((f for f in fits if not fx.effect(added(f)).is_sensor_effect), None)
     if physical is not None and physical.delta_ic >= top.delta_ic - ic_threshold:
         return physical if physical.delta_ic > ic_threshold else None
@@ -52,7 +56,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
              min_effect_sigma: float = 3.0, z_locate: float = 4.0, domain_end_s: float = 0.4,
              pre_s: float = 0.2, fit_rate_hz: float = 2000.0, max_effects: int = 3,
              holdout: bool = True, min_yaw_rate_radps: float = 0.02, max_joint: int = 3,
-             min_share: float = 0.25) -> DiagnosisResult:
+             min_share: float = 0.5) -> DiagnosisResult:
     """Locate, attribute, select and explain (docs/method.md) for one recording.
 
     ``data``: a :class:`DiagnosisData` (1D Kelvin baseline) or a

@@ -124,6 +124,11 @@ class Effect:
         """Why this effect cannot be a candidate for a record (None: it can)."""
         return None
 
+    def look_alikes(self, params: Mapping[str, float]) -> tuple[str, ...]:
+        """Vehicle-physics effects that a record cannot tell from this one with ``params``
+        (a sensor effect is then not blamed while one of them explains the record too)."""
+        return ()
+
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
         """Effect-specific physics: (message, fatal) pairs."""

@@ -27,6 +27,11 @@ class TimeOffset(Effect):
     def contact_delay_s(self, params: Mapping[str, float]) -> float:
         return float(params.get("offset_s", 0.0))
 
+    def look_alikes(self, params: Mapping[str, float]) -> tuple[str, ...]:
+        # a late clock delays the whole response; a force that builds up over the first
+        # v0 tau of crush does the same but for the first milliseconds' shape
+        return ("soft_onset",) if params.get("offset_s", 0.0) > 0.0 else ()
+
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
         if abs(params["offset_s"]) > 0.0145:

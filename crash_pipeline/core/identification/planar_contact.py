@@ -19,6 +19,7 @@ densely sampled records they are optimistic (neighbouring samples are correlated
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -39,6 +40,8 @@ __all__ = ["PlanarContactFit", "fit_planar_contact", "planar_start_guess"]
 
 _K_BOUNDS = (1e4, 1e8)  # N/m
 _C_BOUNDS = (1.0, 1e6)  # N s/m
+_Q_BOUNDS = (0.2, 5.0)  # rear / front element
+_IZ_BOUNDS = (0.6, 1.6)  # identified yaw inertia / the vehicle's (an estimate's spread)
 _CHANNELS = ("ax", "ay", "yaw_rate")
 
 
@@ -58,6 +61,10 @@ class PlanarContactFit:
     message: str
     n_simulations: int
     simulation: PlanarContactResult  # best fit, unfiltered, on the fit window
+    #: the rear corner's element over the front's (the vehicle's value when not identified)
+    rear_stiffness_ratio: float = 1.0
+    #: the yaw inertia the fit used (identified with ``fit_yaw_inertia``, else the vehicle's)
+    yaw_inertia_kgm2: float = math.nan
 
 
 def _first_pulse_duration_s(t: NDArray[np.float64], a_res: NDArray[np.float64]) -> float:
@@ -109,6 +116,8 @@ def fit_planar_contact(
     friction_mu: float = 0.0,
     force_law_factory: ForceLawFactory | None = None,
     max_simulations: int = 200,
+    fit_rear_ratio: bool = False,
+    fit_yaw_inertia: bool = False,
 ) -> PlanarContactFit:
     """Fit k, c of :func:`simulate_planar_contact` to measured CG accelerations and yaw rate.
 
@@ -117,6 +126,10 @@ def fit_planar_contact(
     selects the compared samples. ``noise`` maps "ax", "ay", "yaw_rate" to a noise level that
     replaces the channel's RMS as its scale. ``filter`` is applied to the model's whole
     acceleration records (on ``t_s``) before the comparison, as to the measurement.
+    ``fit_rear_ratio``: identify the rear corner's element as a multiple q of the front's
+    (the tail slap of a car whose tail is softer or stiffer than its front) along with k, c.
+    ``fit_yaw_inertia``: identify the yaw inertia too, within 0.6-1.6 x the vehicle's (for an
+    inertia estimated from the mass: the record's yaw rate against its lateral force tells it).
     """
     t = np.asarray(t_s, dtype=np.float64)
     meas = {"ax": np.asarray(ax_mps2, dtype=np.float64),
@@ -143,13 +156,24 @@ def fit_planar_contact(
         vehicle, impact_angle_deg, t, meas["ax"], meas["ay"]
     )
     # the simulation runs on the record's whole time base, so that the filter sees whole records
+    names = [n for n, on in (("rear", fit_rear_ratio), ("iz", fit_yaw_inertia)) if on]
+
+    def vehicle_of(p: NDArray[np.float64]) -> PlanarVehicle:
+        x = dict(zip(names, np.exp(p[2:]), strict=True))
+        if not x:
+            return vehicle
+        return dataclasses.replace(
+            vehicle, rear_stiffness_ratio=float(x.get("rear", vehicle.rear_stiffness_ratio)),
+            yaw_inertia_kgm2=float(x.get("iz", 1.0)) * vehicle.yaw_inertia_kgm2)
+
     t_sim, i_sel = t, sel
     n_sims = [0]
 
     def model(p: NDArray[np.float64]) -> tuple[dict[str, NDArray[np.float64]], PlanarContactResult]:
         n_sims[0] += 1
+        veh = vehicle_of(p)
         sim = simulate_planar_contact(
-            vehicle, speed_mps, impact_angle_deg, math.exp(p[0]), math.exp(p[1]), t_sim,
+            veh, speed_mps, impact_angle_deg, math.exp(p[0]), math.exp(p[1]), t_sim,
             friction_mu=friction_mu, force_law_factory=force_law_factory,
         )
         ax, ay = sim.ax_cg_mps2, sim.ay_cg_mps2
@@ -170,21 +194,23 @@ def fit_planar_contact(
         return {ch: float(np.sqrt(np.mean((out[ch][i_sel] - meas_sim[ch][i_sel]) ** 2)))
                 for ch in channels}, sim
 
-    lb = np.log([_K_BOUNDS[0], _C_BOUNDS[0]])
-    ub = np.log([_K_BOUNDS[1], _C_BOUNDS[1]])
-    p0 = np.clip(np.log([k0, c0]), lb + 1e-9, ub - 1e-9)
+    extra = ([("rear", _Q_BOUNDS, vehicle.rear_stiffness_ratio)] if fit_rear_ratio else []) + (
+        [("iz", _IZ_BOUNDS, 1.0)] if fit_yaw_inertia else [])
+    lb = np.log([_K_BOUNDS[0], _C_BOUNDS[0]] + [b[0] for _, b, _ in extra])
+    ub = np.log([_K_BOUNDS[1], _C_BOUNDS[1]] + [b[1] for _, b, _ in extra])
+    p0 = np.clip(np.log([k0, c0] + [v for _, _, v in extra]), lb + 1e-9, ub - 1e-9)
     rmse_start, _ = rmse_of(p0)
     sol = least_squares(
         residuals, p0, bounds=(lb, ub), method="trf", x_scale=1.0, diff_step=1e-4,
         max_nfev=max_simulations, xtol=1e-8, ftol=1e-10,
     )
     n_res = sol.fun.size
-    s2 = 2.0 * float(sol.cost) / max(n_res - 2, 1)
+    s2 = 2.0 * float(sol.cost) / max(n_res - sol.x.size, 1)
     try:
         cov = s2 * np.linalg.inv(sol.jac.T @ sol.jac)
         se_log = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     except np.linalg.LinAlgError:
-        se_log = np.array([math.inf, math.inf])
+        se_log = np.full(sol.x.size, math.inf)
     k, c = math.exp(sol.x[0]), math.exp(sol.x[1])
     rmse, sim = rmse_of(sol.x)
     return PlanarContactFit(
@@ -200,4 +226,6 @@ def fit_planar_contact(
         message=str(sol.message),
         n_simulations=n_sims[0],
         simulation=sim,
+        rear_stiffness_ratio=vehicle_of(sol.x).rear_stiffness_ratio,
+        yaw_inertia_kgm2=vehicle_of(sol.x).yaw_inertia_kgm2,
     )

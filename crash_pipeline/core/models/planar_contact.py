@@ -95,6 +95,9 @@ class PlanarVehicle:
     length_m: float
     width_m: float
     cg_to_front_m: float
+    #: the rear corner's stiffness and damping as a multiple of the front's: a car's tail is
+    #: not built like its front (1: the same element at both corners)
+    rear_stiffness_ratio: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "yaw_inertia_kgm2", "length_m"):
@@ -108,6 +111,9 @@ class PlanarVehicle:
                 "PlanarVehicle.cg_to_front_m",
                 f"must lie in [0, length_m], got {self.cg_to_front_m!r}",
             )
+        if not (math.isfinite(self.rear_stiffness_ratio) and self.rear_stiffness_ratio > 0.0):
+            raise CrashInputError("PlanarVehicle.rear_stiffness_ratio",
+                                  f"must be finite and > 0, got {self.rear_stiffness_ratio!r}")
 
     @property
     def front_corner_m(self) -> tuple[float, float]:
@@ -177,7 +183,8 @@ def simulate_planar_contact(
     """Simulate the impact and sample it at ``t_s`` (s from contact, strictly increasing).
 
     ``force_law_factory(k, c)`` builds each corner's normal force law (default
-    :func:`kelvin_force_law`); both corners get the same (k, c). ``friction_mu`` > 0 adds
+    :func:`kelvin_force_law`): the front corner gets (k, c), the rear one (q k, q c) with q the
+    vehicle's ``rear_stiffness_ratio``. ``friction_mu`` > 0 adds
     Coulomb friction along the face, regularised with ``tanh(v / friction_speed_mps)``.
     ``sensor_position_m`` (x_s, y_s) in body axes from the CG adds the sensor accelerations.
     """
@@ -195,7 +202,8 @@ def simulate_planar_contact(
         raise CrashInputError("simulate_planar_contact", "k, c must be >= 0 and not both zero")
     h_max = min(float(step_s), LIMIT_STEP_S)
     factory = force_law_factory or kelvin_force_law
-    laws = (factory(k_n_per_m, c_ns_per_m), factory(k_n_per_m, c_ns_per_m))
+    q = float(vehicle.rear_stiffness_ratio)
+    laws = (factory(k_n_per_m, c_ns_per_m), factory(q * k_n_per_m, q * c_ns_per_m))
     m, iz = float(vehicle.mass_kg), float(vehicle.yaw_inertia_kgm2)
     (xf, yf), (xr, yr) = vehicle.front_corner_m, vehicle.rear_corner_m
     corners = ((xf, yf), (xr, yr))
