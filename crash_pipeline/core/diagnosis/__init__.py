@@ -43,7 +43,8 @@ strong" on the BIC scale, on top of the BIC's own ln(n_eff) per parameter; on th
 suite no candidate came within 8 units of it). Then forward steps: each of the next
 ``max_joint`` plausible candidates above the threshold is fitted jointly with the selection;
 it is added only when the joint model beats the current one by ``ic_threshold`` again, removes
-at least ``min_share`` (50 %) of what the current selection leaves above the noise
+at least ``min_share`` (25 %; 50 % on the planar baseline) of what the current selection
+leaves above the noise
 (chi2_eff - n_eff; a slightly imperfect first model otherwise lets any flexible add-on
 "pay"), and every member stays needed (dropping any one costs more than the threshold). A
 held-out check (fit on alternate 5 ms blocks - one noise correlation length, so both halves

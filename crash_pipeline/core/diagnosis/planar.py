@@ -167,6 +167,9 @@ class PlanarFitProblem(ProblemBase):
     #: the optimiser (each evaluation is p + 1 simulations with the numerical Jacobian)
     screen_starts = True
     max_nfev = 25
+    #: a forward step must remove half the excess: with a quarter, small lever arms and clock
+    #: offsets joined on clean tests to take up what the two-corner car cannot be
+    min_share = 0.5
 
     def __init__(self, data: PlanarDiagnosisData, domain_end_s: float, pre_s: float,
                  fit_rate_hz: float) -> None:

@@ -54,6 +54,8 @@ class FitProblem(ProblemBase):
     screen_starts = False
     #: cap of the optimiser's evaluations per fit
     max_nfev = 1000
+    #: share of the excess chi^2 a forward step must remove
+    min_share = 0.25
 
     def __init__(self, data: DiagnosisData, domain_end_s: float, pre_s: float,
                  fit_rate_hz: float) -> None:

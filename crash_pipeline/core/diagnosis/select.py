@@ -56,7 +56,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
              min_effect_sigma: float = 3.0, z_locate: float = 4.0, domain_end_s: float = 0.4,
              pre_s: float = 0.2, fit_rate_hz: float = 2000.0, max_effects: int = 3,
              holdout: bool = True, min_yaw_rate_radps: float = 0.02, max_joint: int = 3,
-             min_share: float = 0.5) -> DiagnosisResult:
+             min_share: float | None = None) -> DiagnosisResult:
     """Locate, attribute, select and explain (docs/method.md) for one recording.
 
     ``data``: a :class:`DiagnosisData` (1D Kelvin baseline) or a
@@ -74,6 +74,8 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
         FitProblem(data, domain_end_s, pre_s, fit_rate_hz))
     if candidates is None:
         candidates = fx.names_for(p.baseline)
+    if min_share is None:
+        min_share = p.min_share
     base_resp = p.simulate(k0, c0, {})
     b60 = p.filtered(base_resp.accel_mps2)
     b180 = (np.concatenate([cfc_filter(part, p.fs, 180) for part in
