@@ -46,53 +46,45 @@ static inline double law_force(int kind, const double *p, double d, double dd, d
     return fl_force(p, d, dd, dm);
 }
 
+/* One corner at body (x, y): its penetration d and rate dd, and its normal force (and
+   friction) added to the force and moment sums in the order of the Python reference. */
+static inline void corner(const model_t *md, int kind, const double *law, double x, double y,
+                          double Y, double s, double c, double vX, double vY, double r,
+                          double dm, double *FX, double *FY, double *M, double *d, double *dd)
+{
+    const double *v = md->v;
+    double mu = v[PV_MU], rX, rY, N, T;
+    rX = x * c - y * s;
+    rY = x * s + y * c;
+    *d = Y + rY;
+    *dd = vY + r * rX;
+    if (*d > -D_EPS_M) {
+        N = law_force(kind, law, *d, *dd, dm > *d ? dm : *d);
+        if (N > 0.0) {
+            *FY -= N;
+            *M -= rX * N;
+            if (mu != 0.0) {
+                T = -mu * N * tanh((vX - r * rY) / v[PV_VREG]);
+                *FX += T;
+                *M += Y * T;
+            }
+        }
+    }
+}
+
 /* (a_X, a_Y, r', d_front, d'_front, d_rear, d'_rear) of a state (X does not enter) */
 static void rhs(const model_t *md, double Y, double psi, double vX, double vY, double r,
                 double dmf, double dmr, double *out)
 {
     const double *v = md->v;
-    double s = sin(psi), c = cos(psi), FX, FY, M, rX, rY, d1, dd1, d2, dd2, N, T;
-    double mu = v[PV_MU];
-    FX = FY = M = 0.0;
-    rX = v[PV_XF] * c - v[PV_YF] * s;
-    rY = v[PV_XF] * s + v[PV_YF] * c;
-    d1 = Y + rY;
-    dd1 = vY + r * rX;
-    if (d1 > -D_EPS_M) {
-        N = law_force(md->kind_f, md->law_f, d1, dd1, dmf > d1 ? dmf : d1);
-        if (N > 0.0) {
-            FY -= N;
-            M -= rX * N;
-            if (mu != 0.0) {
-                T = -mu * N * tanh((vX - r * rY) / v[PV_VREG]);
-                FX += T;
-                M += Y * T;
-            }
-        }
-    }
-    rX = v[PV_XR] * c - v[PV_YR] * s;
-    rY = v[PV_XR] * s + v[PV_YR] * c;
-    d2 = Y + rY;
-    dd2 = vY + r * rX;
-    if (d2 > -D_EPS_M) {
-        N = law_force(md->kind_r, md->law_r, d2, dd2, dmr > d2 ? dmr : d2);
-        if (N > 0.0) {
-            FY -= N;
-            M -= rX * N;
-            if (mu != 0.0) {
-                T = -mu * N * tanh((vX - r * rY) / v[PV_VREG]);
-                FX += T;
-                M += Y * T;
-            }
-        }
-    }
+    double s = sin(psi), c = cos(psi), FX = 0.0, FY = 0.0, M = 0.0;
+    corner(md, md->kind_f, md->law_f, v[PV_XF], v[PV_YF], Y, s, c, vX, vY, r, dmf,
+           &FX, &FY, &M, &out[3], &out[4]);
+    corner(md, md->kind_r, md->law_r, v[PV_XR], v[PV_YR], Y, s, c, vX, vY, r, dmr,
+           &FX, &FY, &M, &out[5], &out[6]);
     out[0] = FX / v[PV_M];
     out[1] = FY / v[PV_M];
     out[2] = M / v[PV_IZ];
-    out[3] = d1;
-    out[4] = dd1;
-    out[5] = d2;
-    out[6] = dd2;
 }
 
 static void rk4(const model_t *md, const double *st, const double *f0, double h, double dmf,
