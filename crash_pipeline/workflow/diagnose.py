@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -205,20 +206,17 @@ def diagnose_data(data: dx.DiagnosisData, k_n_per_m: float, c_ns_per_m: float, t
     before = _compare(fs, cfc, w, base_resp, ax60, vel, crush, True)
     after = _compare(fs, cfc, w, fin_resp, ax60, vel, crush, True)
     if res.selected and not after.rmse_accel_g < before.rmse_accel_g:
-        env = environment_only(res)
-        _withdraw(res, before.rmse_accel_g, after.rmse_accel_g)
-        fin_resp, after, after_u = base_resp, before, before_u
-        if env is not None:
-            env_resp = sim(env.k_n_per_m, env.c_ns_per_m, env.params)
-            env_after = _compare(fs, cfc, w, env_resp, ax60, vel, crush, True)
-            if env_after.rmse_accel_g < before.rmse_accel_g:
-                after_u = _compare(fs, cfc, w, env_resp, ax60, vel, crush, False)
-                fin_resp, after = env_resp, env_after
-                domain = fx.simulate(res.t_domain_s, data.mass_kg, data.v0_mps, env.k_n_per_m,
-                                     env.c_ns_per_m, env.params,
-                                     yaw_rate_radps=_on(res.t_domain_s, data.t_s,
-                                                        data.yaw_rate_radps))
-                _keep_environment(res, env, cfc_filter(domain.accel_mps2, fs, cfc))
+        def domain_accel(f: dx.CandidateFit) -> np.ndarray:
+            r = fx.simulate(res.t_domain_s, data.mass_kg, data.v0_mps, f.k_n_per_m,
+                            f.c_ns_per_m, f.params,
+                            yaw_rate_radps=_on(res.t_domain_s, data.t_s, data.yaw_rate_radps))
+            return cfc_filter(r.accel_mps2, fs, cfc)
+
+        fin_resp, after, after_u = withdraw(
+            res, (base_resp, before, before_u), after.rmse_accel_g,
+            lambda f: sim(f.k_n_per_m, f.c_ns_per_m, f.params),
+            lambda r, filtered: _compare(fs, cfc, w, r, ax60, vel, crush, filtered),
+            domain_accel)
     expl = dx.explain(res, _metrics(before), _metrics(after))
     res.explanation = expl
     return Diagnosis(test_id=test_id, result=res, before=before, after=after,
@@ -229,34 +227,39 @@ def diagnose_data(data: dx.DiagnosisData, k_n_per_m: float, c_ns_per_m: float, t
                      sample_rate_hz=fs, comparison_cfc=cfc)
 
 
-def _withdraw(res: dx.DiagnosisResult, before_g: float, after_g: float) -> None:
-    """Never report a selection that fits the event window worse than the baseline."""
+def withdraw(res: dx.DiagnosisResult, baseline: tuple[Any, Comparison, Comparison],
+             after_g: float, simulate: Callable[[dx.CandidateFit], Any],
+             compare: Callable[[Any, bool], Comparison],
+             domain_accel: Callable[[dx.CandidateFit], np.ndarray]
+             ) -> tuple[Any, Comparison, Comparison]:
+    """Never report a selection that fits the event window worse than the baseline: withdraw
+    it, but keep what acts outside the contact (a drag, fitted alone) when that alone fits the
+    window better (it describes the car after the crash, not the crash). ``baseline``: the
+    baseline's (response, filtered, unfiltered comparison); ``simulate`` / ``compare`` /
+    ``domain_accel``: the baseline's own (response of a fit, its comparison, its filtered
+    acceleration on the fit domain). Returns the final (response, filtered, unfiltered)."""
+    base_resp, before, before_u = baseline
+    env = tuple(e for e in res.selected if fx.effect(e).kind == ENVIRONMENT)
+    alone = next((f for f in res.candidates if env and f.effects == env and not f.context),
+                 None)
     res.caveats.append(f"The extended model ({' + '.join(res.selected)}) fitted the event "
-                       f"window worse than the baseline (acceleration RMSE {before_g:.3f} -> "
-                       f"{after_g:.3f} g): nothing is selected.")
+                       f"window worse than the baseline (acceleration RMSE "
+                       f"{before.rmse_accel_g:.3f} -> {after_g:.3f} g): nothing is selected.")
     res.final.checks.append("fits the event window worse than the baseline: withdrawn")
     res.selected = ()
     res.final = res.baseline_refit
     res.final_accel_mps2 = res.baseline_accel_mps2
-
-
-def environment_only(res: dx.DiagnosisResult) -> dx.CandidateFit | None:
-    """The selection's part that acts outside the contact (a drag), fitted alone, or None."""
-    env = tuple(e for e in res.selected if fx.effect(e).kind == ENVIRONMENT)
-    if not env:
-        return None
-    return next((f for f in res.candidates if f.effects == env and not f.context), None)
-
-
-def _keep_environment(res: dx.DiagnosisResult, env: dx.CandidateFit,
-                      final_accel_mps2: np.ndarray) -> None:
-    """After a withdrawal: keep what acts outside the contact when it alone does not fit the
-    event window worse (it describes the car after the crash, not the crash)."""
-    res.caveats.append(f"{' + '.join(env.effects)} alone does not fit the event window worse "
-                       "than the baseline: it is kept.")
-    res.selected = env.effects
-    res.final = env
-    res.final_accel_mps2 = final_accel_mps2
+    if alone is not None:
+        resp = simulate(alone)
+        kept = compare(resp, True)
+        if kept.rmse_accel_g < before.rmse_accel_g:
+            res.caveats.append(f"{' + '.join(alone.effects)} alone does not fit the event "
+                               "window worse than the baseline: it is kept.")
+            res.selected = alone.effects
+            res.final = alone
+            res.final_accel_mps2 = domain_accel(alone)
+            return resp, kept, compare(resp, False)
+    return base_resp, before, before_u
 
 
 def _on(t_new: np.ndarray, t: np.ndarray, y: np.ndarray | None) -> np.ndarray | None:

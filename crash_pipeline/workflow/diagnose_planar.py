@@ -141,13 +141,7 @@ def _combined(fs: float, w: np.ndarray, model: dict[str, np.ndarray],
 def diagnose_planar(test: CrashTest, cfg: AnalysisConfig, contact_time_s: float,
                     impact_speed_mps: float, **kwargs):
     """Run the planar diagnosis on one oblique test (a ``workflow.diagnose.Diagnosis``)."""
-    from crash_pipeline.workflow.diagnose import (
-        Diagnosis,
-        _keep_environment,
-        _metrics,
-        _withdraw,
-        environment_only,
-    )
+    from crash_pipeline.workflow.diagnose import Diagnosis, _metrics, withdraw
 
     t0 = time.perf_counter()
     data, k0, c0 = planar_diagnosis_data(test, cfg, contact_time_s, impact_speed_mps)
@@ -198,22 +192,19 @@ def diagnose_planar(test: CrashTest, cfg: AnalysisConfig, contact_time_s: float,
     before_u = _combined(fs, w, as_measured(base_resp, False), measured)
     after_u = _combined(fs, w, as_measured(fin_resp, False), measured)
     if res.selected and not after.rmse_accel_g < before.rmse_accel_g:
-        env = environment_only(res)
-        _withdraw(res, before.rmse_accel_g, after.rmse_accel_g)
-        fin_resp, after, after_u = base_resp, before, before_u
-        if env is not None:
-            env_resp = simulate_planar(data, tt, env.k_n_per_m, env.c_ns_per_m, env.params,
-                                       signals)
-            env_after = _combined(fs, w, as_measured(env_resp, True), measured)
-            if env_after.rmse_accel_g < before.rmse_accel_g:
-                fin_resp, after = env_resp, env_after
-                after_u = _combined(fs, w, as_measured(env_resp, False), measured)
-                td = res.t_domain_s
-                yd = data.yaw_rate_radps[np.searchsorted(data.t_s, td)]
-                dom = simulate_planar(data, td, env.k_n_per_m, env.c_ns_per_m, env.params,
-                                      fx.Signals(yd, np.gradient(yd, td)))
-                _keep_environment(res, env, np.concatenate(
-                    [cfc_filter(dom.accel_x_mps2, fs, cfc), cfc_filter(dom.accel_y_mps2, fs, cfc)]))
+        def domain_accel(f) -> np.ndarray:
+            td = res.t_domain_s
+            yd = data.yaw_rate_radps[np.searchsorted(data.t_s, td)]
+            r = simulate_planar(data, td, f.k_n_per_m, f.c_ns_per_m, f.params,
+                                fx.Signals(yd, np.gradient(yd, td)))
+            return np.concatenate([cfc_filter(r.accel_x_mps2, fs, cfc),
+                                   cfc_filter(r.accel_y_mps2, fs, cfc)])
+
+        fin_resp, after, after_u = withdraw(
+            res, (base_resp, before, before_u), after.rmse_accel_g,
+            lambda f: simulate_planar(data, tt, f.k_n_per_m, f.c_ns_per_m, f.params, signals),
+            lambda r, filtered: _combined(fs, w, as_measured(r, filtered), measured),
+            domain_accel)
     if data.mirrored:                  # report the parameters of the real (unmirrored) test
         fits = [*res.candidates, *res.combinations, res.final, res.baseline_refit]
         for f in {id(f): f for f in fits}.values():     # each once: the final is one of them
