@@ -24,6 +24,7 @@ from crash_pipeline.core.diagnosis.data import Mismatch
 from crash_pipeline.core.diagnosis.planar import (
     SECONDARY_MARGIN_S,
     PlanarDiagnosisData,
+    free_yaw_damping_per_s,
     secondary_contact_s,
     simulate_planar,
 )
@@ -81,17 +82,33 @@ def planar_diagnosis_data(test: CrashTest, cfg: AnalysisConfig, contact_time_s: 
     t_rel = test.t_s - contact_time_s
     sl = (t_rel >= -0.03) & (t_rel <= 0.4)
     v0 = float(impact_speed_mps)
-    fit = fit_planar_contact(vehicle, v0, angle, t_rel[sl], ax60[sl], ay60[sl], yaw[sl],
-                             window_s=(0.0, cfg.event_window_s),
-                             filter=lambda x: cfc_filter(x, rate, cfg.total_vehicle_cfc),
-                             fit_rear_ratio=True,
-                             fit_yaw_inertia="yaw_inertia_kgm2" in geo.estimated)
+    yd = free_yaw_damping_per_s(t_rel[sl], yaw[sl], ax60[sl], ay60[sl])
+    vehicle = dataclasses.replace(vehicle, yaw_damping_per_s=yd)
+    yaw_note = (f"The tyres' yaw damping, from the measured yaw rate's decay where the car is "
+                f"free of the barrier: time constant {1.0 / yd:.2f} s." if yd > 0.0 else
+                "No yaw damping by the tyres: the measured yaw rate does not decay where the "
+                "car is free of the barrier.")
+    def identify(veh: PlanarVehicle, **options):
+        return fit_planar_contact(veh, v0, angle, t_rel[sl], ax60[sl], ay60[sl], yaw[sl],
+                                  window_s=(0.0, cfg.event_window_s),
+                                  filter=lambda x: cfc_filter(x, rate, cfg.total_vehicle_cfc),
+                                  **options)
+
+    estimate = vehicle.yaw_inertia_kgm2
+    if "yaw_inertia_kgm2" in geo.estimated:
+        # the inertia with a barrier friction beside it (else it takes up the friction's yaw
+        # moment), then the frictionless baseline on that inertia
+        car = identify(vehicle, fit_rear_ratio=True, fit_yaw_inertia=True, fit_friction=True)
+        vehicle = dataclasses.replace(vehicle, yaw_inertia_kgm2=car.yaw_inertia_kgm2,
+                                      rear_stiffness_ratio=car.rear_stiffness_ratio)
+    fit = identify(vehicle, fit_rear_ratio=True)
     notes = [f"The baseline's rear-corner element is {fit.rear_stiffness_ratio:.2f} x the "
-             "front's (identified with k and c: a car's tail is not built like its front)."]
+             "front's (identified with k and c: a car's tail is not built like its front).",
+             yaw_note]
     if "yaw_inertia_kgm2" in geo.estimated:
         notes.append(f"Yaw inertia identified from the record: {fit.yaw_inertia_kgm2:.0f} kg m^2 "
-                     f"(the mass-based estimate, {vehicle.yaw_inertia_kgm2:.0f} kg m^2, was "
-                     "its start).")
+                     f"(with a barrier friction beside it; the mass-based estimate, "
+                     f"{estimate:.0f} kg m^2, was its start).")
     vehicle = dataclasses.replace(vehicle, rear_stiffness_ratio=fit.rear_stiffness_ratio,
                                   yaw_inertia_kgm2=fit.yaw_inertia_kgm2)
     sim = fit.simulation

@@ -150,3 +150,17 @@ def test_bad_input_is_refused():
     with pytest.raises(CrashInputError):
         fx.param_specs("nope", k_n_per_m=K, c_ns_per_m=C, mass_kg=M, v0_mps=V0,
                        max_crush_m=0.3)
+
+
+def test_a_lever_arm_within_the_mounting_tolerance_is_not_a_finding():
+    lever = fx.effect("sensor_lever_arm")
+    sc = fx.scale(K, C, M, V0, 0.5, "kelvin")
+    assert lever.physics_checks({"offset_x_m": 0.004, "offset_y_m": -0.003}, sc)[0][1] is True
+    assert lever.physics_checks({"offset_x_m": 0.03, "offset_y_m": 0.0}, sc) == []
+
+
+def test_an_offset_too_small_to_move_the_velocity_is_not_a_finding():
+    bias = fx.effect("accel_bias")
+    sc = fx.scale(K, C, M, V0, 0.5, "planar_contact")
+    assert bias.physics_checks({"bias_x_mps2": 0.014, "bias_y_mps2": 0.022}, sc)[0][1] is True
+    assert bias.physics_checks({"bias_x_mps2": 0.15, "bias_y_mps2": 0.0}, sc) == []

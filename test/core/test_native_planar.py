@@ -32,9 +32,11 @@ needs_lib = pytest.mark.skipif(LIB is None, reason="extension not built "
 
 
 vehicles = st.builds(
-    lambda m, iz, length, width, front: PlanarVehicle(m, iz, length, width, front * length),
+    lambda m, iz, length, width, front, rear, yd: PlanarVehicle(
+        m, iz, length, width, front * length, rear_stiffness_ratio=rear, yaw_damping_per_s=yd),
     m=st.floats(700.0, 2500.0), iz=st.floats(600.0, 5000.0), length=st.floats(3.2, 5.5),
-    width=st.floats(1.3, 2.0), front=st.floats(0.3, 0.7))
+    width=st.floats(1.3, 2.0), front=st.floats(0.3, 0.7), rear=st.floats(0.2, 5.0),
+    yd=st.sampled_from([0.0, 0.0, 1.3, 4.0]))
 
 #: the effects' laws of every branch; None: the default Kelvin law
 factories = st.one_of(

@@ -217,3 +217,42 @@ def test_rear_ratio_scales_the_tail_element_only() -> None:
     assert np.max(half.normal_force_rear_n) < 0.85 * np.max(one.normal_force_rear_n)
     with pytest.raises(Exception, match="rear_stiffness_ratio"):
         PlanarVehicle(893.0, 1200.0, 3.64, 1.56, 1.54, rear_stiffness_ratio=0.0)
+
+
+def test_yaw_damping_decays_the_free_yaw_rate_as_the_closed_form() -> None:
+    yd = 2.5
+    veh = PlanarVehicle(893.0, 1200.0, 3.64, 1.56, 1.54, yaw_damping_per_s=yd)
+    t = np.arange(0.0, 0.4, 1e-4)
+    res = simulate_planar_contact(veh, V0, ANGLE, 8.0e5, 6000.0, t)
+    free = t > res.separation_time_s + 1e-3
+    i0 = int(np.argmax(free))
+    r0, t0 = res.yaw_rate_radps[i0], t[i0]
+    # I_z r' = -I_z r / tau with no contact: r = r0 exp(-(t - t0) / tau), psi its integral
+    assert np.allclose(res.yaw_rate_radps[free], r0 * np.exp(-yd * (t[free] - t0)),
+                       rtol=1e-8, atol=1e-9)
+    psi = res.yaw_rad[i0] + r0 / yd * (1.0 - np.exp(-yd * (t[free] - t0)))
+    assert np.allclose(res.yaw_rad[free], psi, atol=1e-8)
+    assert np.allclose(res.yaw_acc_radps2[free], -yd * res.yaw_rate_radps[free], atol=1e-9)
+    # no force: the CG moves on uniformly
+    assert np.max(np.abs(res.ax_cg_mps2[free])) < 1e-9
+    undamped = simulate_planar_contact(VEH, V0, ANGLE, 8.0e5, 6000.0, t)
+    assert np.ptp(undamped.yaw_rate_radps[t > undamped.separation_time_s + 1e-3]) < 1e-9
+
+
+def test_a_yaw_inertia_fitted_with_friction_beside_it_is_not_the_friction() -> None:
+    true = PlanarVehicle(893.0, 1.25 * VEH.yaw_inertia_kgm2, VEH.length_m, VEH.width_m,
+                         VEH.cg_to_front_m)
+    t = np.arange(-0.01, 0.3, 5e-4)
+    clean = simulate_planar_contact(true, V0, ANGLE, 8.0e5, 6000.0, t, friction_mu=0.3)
+    rng = np.random.default_rng(11)
+    noisy = [clean.ax_cg_mps2 + rng.normal(0.0, 3.0, t.size),
+             clean.ay_cg_mps2 + rng.normal(0.0, 3.0, t.size),
+             clean.yaw_rate_radps + rng.normal(0.0, 0.03, t.size)]
+    both = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
+                              fit_yaw_inertia=True, fit_friction=True)
+    assert both.friction_mu == pytest.approx(0.3, rel=0.05)
+    assert both.yaw_inertia_kgm2 == pytest.approx(true.yaw_inertia_kgm2, rel=0.05)
+    # without the friction beside it, the inertia takes up part of the friction's moment
+    alone = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
+                               fit_yaw_inertia=True)
+    assert abs(alone.yaw_inertia_kgm2 / true.yaw_inertia_kgm2 - 1.0) > 0.05

@@ -45,3 +45,20 @@ def test_a_pulse_the_model_makes_too_is_not_secondary() -> None:
     ay = _pulse(0.0, 0.06, -15.0) + _pulse(0.20, 0.24, -6.0)
     assert secondary_contact_s(T, 0.3 * ay, ay, model_force) is None
     assert secondary_contact_s(T, ay, ay, np.zeros_like(T)) is None
+
+
+def test_free_yaw_damping_from_the_record_alone() -> None:
+    from crash_pipeline.core.diagnosis.planar import free_yaw_damping_per_s
+
+    tau = 0.45
+    ay = _pulse(0.0, 0.06, -15.0) + _pulse(0.09, 0.14, -12.0)
+    # contact moments set the rate; in between and after it decays with the tyres' 1/tau
+    r = np.where(T < 0.0, 0.0, np.where(T < 0.07, -4.0, np.where(T < 0.15, 2.5, 2.5)))
+    for t0, t1 in ((0.07, 0.085), (0.15, 0.4)):
+        seg = (T >= t0) & (T < t1)
+        r[seg] = r[seg] * np.exp(-(T[seg] - t0) / tau)
+    rng = np.random.default_rng(3)
+    r_meas = r + rng.normal(0.0, 0.003, T.size)
+    assert free_yaw_damping_per_s(T, r_meas, 0.3 * ay, ay) == pytest.approx(1 / tau, rel=0.03)
+    # a rate that does not decay: no damping (never negative)
+    assert free_yaw_damping_per_s(T, np.where(T > 0.15, 2.5, 0.0), 0.3 * ay, ay) == 0.0

@@ -5,16 +5,53 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.ndimage import minimum_filter1d, uniform_filter1d
 
 from crash_pipeline.core import effects as fx
 from crash_pipeline.core.diagnosis.data import CandidateFit, Noise
 from crash_pipeline.core.diagnosis.fitting import is_log, test_scale
 from crash_pipeline.core.diagnosis.problem import FitProblem
+from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 
 
 def switched_off(fit: CandidateFit, name: str) -> dict[str, dict[str, float]]:
     """The fitted model with effect ``name`` switched off (its neutral values)."""
     return {n: dict(v) for n, v in fit.params.items() if n != name}
+
+
+#: effective chi^2 (3 sigma of one) that a sensor effect must gain where the car is free of
+#: the barrier, and may not lose in the rest before contact
+REST_EVIDENCE = 9.0
+#: the rest before contact ends this far before it (the CFC 60 filter's reach of the pulse)
+REST_MARGIN_S = 0.01
+#: free of the barrier: resultant CFC 60 acceleration of the record below this (5 ms mean)
+FREE_G = 0.3
+
+
+def free_of_contact(p: FitProblem) -> np.ndarray:
+    """Decimated objective samples (``p.idx``) where no contact force acts: before contact
+    (clear of the filter's reach) and after it where the record's resultant stays below
+    ``FREE_G``, on every channel of the problem."""
+    n = p.t.size
+    rows = np.reshape(p.a60, (-1, n))
+    w = max(1, int(round(0.005 * p.fs)))
+    mag = np.sqrt(sum(uniform_filter1d(a, w, mode="nearest") ** 2 for a in rows))
+    # clear of the nearest pulse by 5 ms
+    quiet = minimum_filter1d((mag < FREE_G * G).astype(np.int8), 2 * w + 1,
+                             mode="nearest").astype(bool)
+    free = (p.t < -REST_MARGIN_S) | ((p.t > 0.0) & quiet)
+    return np.tile(free, rows.shape[0])[p.idx]
+
+
+def rest_gain(p: FitProblem, noise: Noise, m_on: np.ndarray, m_off: np.ndarray,
+              where: np.ndarray) -> float:
+    """Effective chi^2 the model with an effect (``m_on``) gains over the model without it
+    (``m_off``) on the decimated samples ``where`` (negative: it fits them worse)."""
+    if not np.any(where):
+        return 0.0
+    r_on = ((p.a60 - m_on) / noise.sigma_mps2)[p.idx][where]
+    r_off = ((p.a60 - m_off) / noise.sigma_mps2)[p.idx][where]
+    return float(r_off @ r_off - r_on @ r_on) / noise.corr_samples
 
 
 def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
@@ -76,6 +113,19 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
         if size < min_effect_sigma:
             checks.append(f"{nm}: contribution only {size:.1f} sigma (effective): too small")
             ok = False
+        if effect.is_sensor_effect:
+            before = rest_gain(p, noise, m_on, m_off, p.t_fit < -REST_MARGIN_S)
+            if before < -REST_EVIDENCE:
+                checks.append(f"{nm}: the rest before contact contradicts it (chi2_eff "
+                              f"+{-before:.1f} there): a sensor error shows in the rest too")
+                ok = False
+            if effect.shows_at_rest:
+                gain = rest_gain(p, noise, m_on, m_off, free_of_contact(p))
+                if gain < REST_EVIDENCE:
+                    checks.append(f"{nm}: where the car is free of the barrier it explains "
+                                  f"only {gain:.1f} of chi2_eff (needs {REST_EVIDENCE:g}): "
+                                  "there, no contact force can take its place")
+                    ok = False
     if base.k_n_per_m > 0.0 and not (0.05 * base.k_n_per_m < fit.k_n_per_m
                                      < 19.0 * base.k_n_per_m):
         checks.append("base stiffness at its bound")

@@ -117,8 +117,10 @@ def simulate_planar(data: PlanarDiagnosisData, t_s: np.ndarray, k: float, c: flo
     ax, ay = r.ax_cg_mps2.copy(), r.ay_cg_mps2.copy()
     if before > 0.0:
         ax[t_model < 0.0] -= before        # approaching along the heading
-    if after > 0.0 and math.isfinite(r.separation_time_s):
-        free = t_model > r.separation_time_s
+    if after > 0.0:
+        # from contact on: the tyres roll (or brake) between and during the contacts too,
+        # small against the contact forces but not in the gap before the tail slap
+        free = t_model >= 0.0
         speed = np.hypot(r.vx_body_mps[free], r.vy_body_mps[free])
         speed[speed == 0.0] = 1.0
         ax[free] -= after * r.vx_body_mps[free] / speed
@@ -127,6 +129,36 @@ def simulate_planar(data: PlanarDiagnosisData, t_s: np.ndarray, k: float, c: flo
     for e in active:
         e.measure(channels, np.asarray(t_s, float), effects[e.name], signals)
     return PlanarEffectResponse(np.asarray(t_s, float), channels["x"], channels["y"], r)
+
+
+def free_yaw_damping_per_s(t_s: np.ndarray, yaw_rate_radps: np.ndarray, ax_mps2: np.ndarray,
+                           ay_mps2: np.ndarray, min_s: float = 0.02,
+                           min_rate_radps: float = 0.2) -> float:
+    """The tyres' yaw damping 1/tau from the record alone: where the car is free of the
+    barrier (after contact, resultant CFC 60 acceleration below 0.3 g for at least ``min_s``)
+    the measured yaw rate decays as exp(-t / tau); the slope of ln|r| over those stretches,
+    pooled (0 when there is none, or when it does not decay). Only free stretches are used, so
+    that no contact effect (friction, a softer tail) can pass into it."""
+    t = np.asarray(t_s, float)
+    r = np.asarray(yaw_rate_radps, float)
+    dt = float(np.median(np.diff(t)))
+    w = max(1, int(round(0.005 / dt)))
+    kern = np.ones(w) / w
+    mag = np.hypot(np.convolve(ax_mps2, kern, "same"), np.convolve(ay_mps2, kern, "same"))
+    free = (t > 0.0) & (mag < 0.3 * G) & (np.abs(r) > min_rate_radps)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], free.astype(np.int8), [0]])))
+    sxx = sxy = 0.0
+    for i0, i1 in zip(edges[::2], edges[1::2], strict=True):
+        i0, i1 = i0 + w, i1 - w                   # clear of the filter's reach at both ends
+        if i1 - i0 < int(round(min_s / dt)) or np.any(np.diff(np.sign(r[i0:i1]))):
+            continue
+        tt = t[i0:i1] - t[i0:i1].mean()
+        lr = np.log(np.abs(r[i0:i1]))
+        sxx += float(tt @ tt)
+        sxy += float(tt @ (lr - lr.mean()))
+    if sxx == 0.0:
+        return 0.0
+    return max(0.0, -sxy / sxx)
 
 
 def secondary_contact_s(t_s: np.ndarray, ax_mps2: np.ndarray, ay_mps2: np.ndarray,

@@ -9,6 +9,9 @@ import numpy as np
 from crash_pipeline.core.effects.base import MEASUREMENT, Effect, ParamSpec, Signals, TestScale
 
 _AXES = {"kelvin": ("x",), "planar_contact": ("x", "y")}
+#: an offset below this drifts the velocity by under 2 cm/s over a 250 ms event, far below
+#: what an impact speed is known to: not a finding
+MIN_BIAS_MPS2 = 0.08
 
 
 class AccelBias(Effect):
@@ -18,6 +21,7 @@ class AccelBias(Effect):
 
     name = "accel_bias"
     kind = MEASUREMENT
+    shows_at_rest = True
     physics = ("a constant accelerometer zero offset (or tilt under gravity) that shifts the "
                "whole record, rest phases included, and makes the velocity drift")
     presence = ("bias_x_mps2", "bias_y_mps2")
@@ -41,6 +45,15 @@ class AccelBias(Effect):
     def correct(self, channels: dict[str, np.ndarray], t_s: np.ndarray,
                 params: Mapping[str, float], signals: Signals) -> None:
         self._apply(channels, params, -1.0)
+
+    def physics_checks(self, params: Mapping[str, float], s: TestScale
+                       ) -> list[tuple[str, bool]]:
+        size = float(np.hypot(params.get("bias_x_mps2", 0.0), params.get("bias_y_mps2", 0.0)))
+        if size < MIN_BIAS_MPS2:
+            return [(f"offset {size:.3f} m/s^2 drifts the velocity by under "
+                     f"{MIN_BIAS_MPS2 * 0.25 * 100:.0f} cm/s over the event: not a finding",
+                     True)]
+        return []
 
     def mirror(self, params: Mapping[str, float]) -> dict[str, float]:
         return {k: -float(v) if k == "bias_y_mps2" else float(v) for k, v in params.items()}

@@ -124,6 +124,10 @@ class Effect:
         """Why this effect cannot be a candidate for a record (None: it can)."""
         return None
 
+    #: a sensor error that also reads where no contact force acts (rest, free flight): it
+    #: must explain the record there too before it is blamed
+    shows_at_rest: bool = False
+
     def look_alikes(self, params: Mapping[str, float]) -> tuple[str, ...]:
         """Vehicle-physics effects that a record cannot tell from this one with ``params``
         (a sensor effect is then not blamed while one of them explains the record too)."""

@@ -8,6 +8,9 @@ import numpy as np
 
 from crash_pipeline.core.effects.base import MEASUREMENT, Effect, ParamSpec, Signals, TestScale
 
+#: how exactly a sensor's mounting position is known: an offset below this is not a finding
+MOUNTING_TOLERANCE_M = 0.01
+
 
 class SensorLeverArm(Effect):
     """The sensor (or the stated CG) sits (dx, dy) away from where it is assumed. With the
@@ -16,6 +19,7 @@ class SensorLeverArm(Effect):
 
     name = "sensor_lever_arm"
     kind = MEASUREMENT
+    shows_at_rest = True
     physics = ("the accelerometer sits off the assumed point while the vehicle yaws, so it "
                "also reads yaw-acceleration and centripetal terms")
     presence = ("offset_x_m", "offset_y_m")
@@ -65,6 +69,15 @@ class SensorLeverArm(Effect):
             return (f"the measured yaw rate stays below {min_yaw_rate_radps} rad/s (peak "
                     f"{peak:.3g}): no rotation, so no lever-arm signal")
         return None
+
+    def physics_checks(self, params: Mapping[str, float], s: TestScale
+                       ) -> list[tuple[str, bool]]:
+        off = float(np.hypot(params["offset_x_m"], params["offset_y_m"]))
+        if off < MOUNTING_TOLERANCE_M:
+            return [(f"lever arm {off * 100:.1f} cm, within the "
+                     f"{MOUNTING_TOLERANCE_M * 100:.0f} cm "
+                     "a sensor position is stated to: not a finding", True)]
+        return []
 
     def mirror(self, params: Mapping[str, float]) -> dict[str, float]:
         return {k: -float(v) if k == "offset_y_m" else float(v) for k, v in params.items()}

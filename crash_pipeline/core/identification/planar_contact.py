@@ -42,6 +42,8 @@ _K_BOUNDS = (1e4, 1e8)  # N/m
 _C_BOUNDS = (1.0, 1e6)  # N s/m
 _Q_BOUNDS = (0.2, 5.0)  # rear / front element
 _IZ_BOUNDS = (0.6, 1.6)  # identified yaw inertia / the vehicle's (an estimate's spread)
+_YD_BOUNDS = (0.01, 20.0)  # tyre yaw damping 1/tau, 1/s (0.01: none to speak of)
+_MU_BOUNDS = (0.005, 0.8)  # barrier friction as a nuisance (0.005: none to speak of)
 _CHANNELS = ("ax", "ay", "yaw_rate")
 
 
@@ -65,6 +67,10 @@ class PlanarContactFit:
     rear_stiffness_ratio: float = 1.0
     #: the yaw inertia the fit used (identified with ``fit_yaw_inertia``, else the vehicle's)
     yaw_inertia_kgm2: float = math.nan
+    #: the tyres' yaw damping 1/tau the fit used (``fit_yaw_damping``, else the vehicle's)
+    yaw_damping_per_s: float = 0.0
+    #: the barrier friction the fit used (identified with ``fit_friction``, else the given)
+    friction_mu: float = 0.0
 
 
 def _first_pulse_duration_s(t: NDArray[np.float64], a_res: NDArray[np.float64]) -> float:
@@ -118,6 +124,8 @@ def fit_planar_contact(
     max_simulations: int = 200,
     fit_rear_ratio: bool = False,
     fit_yaw_inertia: bool = False,
+    fit_yaw_damping: bool = False,
+    fit_friction: bool = False,
 ) -> PlanarContactFit:
     """Fit k, c of :func:`simulate_planar_contact` to measured CG accelerations and yaw rate.
 
@@ -130,6 +138,10 @@ def fit_planar_contact(
     (the tail slap of a car whose tail is softer or stiffer than its front) along with k, c.
     ``fit_yaw_inertia``: identify the yaw inertia too, within 0.6-1.6 x the vehicle's (for an
     inertia estimated from the mass: the record's yaw rate against its lateral force tells it).
+    ``fit_yaw_damping``: identify the tyres' yaw damping 1/tau (0.01-20 1/s): the measured
+    yaw rate decays between the contacts and after them.
+    ``fit_friction``: identify a Coulomb friction coefficient too (replacing ``friction_mu``),
+    so that a yaw inertia identified with it does not take up the friction's yaw moment.
     """
     t = np.asarray(t_s, dtype=np.float64)
     meas = {"ax": np.asarray(ax_mps2, dtype=np.float64),
@@ -156,7 +168,8 @@ def fit_planar_contact(
         vehicle, impact_angle_deg, t, meas["ax"], meas["ay"]
     )
     # the simulation runs on the record's whole time base, so that the filter sees whole records
-    names = [n for n, on in (("rear", fit_rear_ratio), ("iz", fit_yaw_inertia)) if on]
+    names = [n for n, on in (("rear", fit_rear_ratio), ("iz", fit_yaw_inertia),
+                             ("yd", fit_yaw_damping), ("mu", fit_friction)) if on]
 
     def vehicle_of(p: NDArray[np.float64]) -> PlanarVehicle:
         x = dict(zip(names, np.exp(p[2:]), strict=True))
@@ -164,7 +177,8 @@ def fit_planar_contact(
             return vehicle
         return dataclasses.replace(
             vehicle, rear_stiffness_ratio=float(x.get("rear", vehicle.rear_stiffness_ratio)),
-            yaw_inertia_kgm2=float(x.get("iz", 1.0)) * vehicle.yaw_inertia_kgm2)
+            yaw_inertia_kgm2=float(x.get("iz", 1.0)) * vehicle.yaw_inertia_kgm2,
+            yaw_damping_per_s=float(x.get("yd", vehicle.yaw_damping_per_s)))
 
     t_sim, i_sel = t, sel
     n_sims = [0]
@@ -172,9 +186,10 @@ def fit_planar_contact(
     def model(p: NDArray[np.float64]) -> tuple[dict[str, NDArray[np.float64]], PlanarContactResult]:
         n_sims[0] += 1
         veh = vehicle_of(p)
+        mu = float(np.exp(p[2 + names.index("mu")])) if fit_friction else friction_mu
         sim = simulate_planar_contact(
             veh, speed_mps, impact_angle_deg, math.exp(p[0]), math.exp(p[1]), t_sim,
-            friction_mu=friction_mu, force_law_factory=force_law_factory,
+            friction_mu=mu, force_law_factory=force_law_factory,
         )
         ax, ay = sim.ax_cg_mps2, sim.ay_cg_mps2
         if filter is not None:
@@ -195,7 +210,9 @@ def fit_planar_contact(
                 for ch in channels}, sim
 
     extra = ([("rear", _Q_BOUNDS, vehicle.rear_stiffness_ratio)] if fit_rear_ratio else []) + (
-        [("iz", _IZ_BOUNDS, 1.0)] if fit_yaw_inertia else [])
+        [("iz", _IZ_BOUNDS, 1.0)] if fit_yaw_inertia else []) + (
+        [("yd", _YD_BOUNDS, 1.0)] if fit_yaw_damping else []) + (
+        [("mu", _MU_BOUNDS, 0.1)] if fit_friction else [])
     lb = np.log([_K_BOUNDS[0], _C_BOUNDS[0]] + [b[0] for _, b, _ in extra])
     ub = np.log([_K_BOUNDS[1], _C_BOUNDS[1]] + [b[1] for _, b, _ in extra])
     p0 = np.clip(np.log([k0, c0] + [v for _, _, v in extra]), lb + 1e-9, ub - 1e-9)
@@ -228,4 +245,7 @@ def fit_planar_contact(
         simulation=sim,
         rear_stiffness_ratio=vehicle_of(sol.x).rear_stiffness_ratio,
         yaw_inertia_kgm2=vehicle_of(sol.x).yaw_inertia_kgm2,
+        yaw_damping_per_s=vehicle_of(sol.x).yaw_damping_per_s,
+        friction_mu=(float(np.exp(sol.x[2 + names.index("mu")])) if fit_friction
+                     else friction_mu),
     )

@@ -98,6 +98,10 @@ class PlanarVehicle:
     #: the rear corner's stiffness and damping as a multiple of the front's: a car's tail is
     #: not built like its front (1: the same element at both corners)
     rear_stiffness_ratio: float = 1.0
+    #: the tyres' yaw damping, I_z r' gains -I_z r / tau: this is 1 / tau (1/s; 0: none). The
+    #: linear single-track model's yaw moment from the axles' side forces, -(a^2 C_f + b^2 C_r)
+    #: r / V, has this form; its side force is left out
+    yaw_damping_per_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "yaw_inertia_kgm2", "length_m"):
@@ -114,6 +118,9 @@ class PlanarVehicle:
         if not (math.isfinite(self.rear_stiffness_ratio) and self.rear_stiffness_ratio > 0.0):
             raise CrashInputError("PlanarVehicle.rear_stiffness_ratio",
                                   f"must be finite and > 0, got {self.rear_stiffness_ratio!r}")
+        if not (math.isfinite(self.yaw_damping_per_s) and self.yaw_damping_per_s >= 0.0):
+            raise CrashInputError("PlanarVehicle.yaw_damping_per_s",
+                                  f"must be finite and >= 0, got {self.yaw_damping_per_s!r}")
 
     @property
     def front_corner_m(self) -> tuple[float, float]:
@@ -215,18 +222,20 @@ def simulate_planar_contact(
 
     t_end = float(t_out[-1])
     lib = kernel("planar")
-    nm = (nat.native_model(lib, laws, (m, iz, xf, yf, xr, yr, mu, v_reg))
+    yd = float(vehicle.yaw_damping_per_s)
+    nm = (nat.native_model(lib, laws, (m, iz, xf, yf, xr, yr, mu, v_reg, yd))
           if lib is not None else None)
     rows = None
     if nm is not None:
-        table, n_steps = nat.nodes_native(nm, state0, corners, h_max, t_end, _reentry_time)
+        table, n_steps = nat.nodes_native(nm, state0, corners, h_max, t_end,
+                                          _reentry_time if yd == 0.0 else None)
         tn, sn = table[:, nat.NODE_T], table[:, nat.NODE_ST:nat.NODE_F]
         fa, dmn = table[:, nat.NODE_F:nat.NODE_DM], table[:, nat.NODE_DM:]
         if tn.size >= 2:
             rows = nat.outputs_native(nm, table, t_out, mu)
     else:
         tn, sn, fa, dmn, n_steps = _nodes_python(
-            laws, m, iz, corners, mu, v_reg, state0, h_max, t_end)
+            laws, m, iz, corners, mu, v_reg, state0, h_max, t_end, yd)
     return _sample(t_out, tn, sn, fa, dmn, vehicle, laws, rows, mu, v_reg, sensor_position_m,
                    n_steps)
 
@@ -241,9 +250,11 @@ def _nodes_python(
     state0: list[float],
     h_max: float,
     t_end: float,
+    yd: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
            NDArray[np.float64], int]:
-    """The step nodes (t, state, rhs, (d_max front, rear)) and the step count: the reference."""
+    """The step nodes (t, state, rhs, (d_max front, rear)) and the step count: the reference.
+    ``yd``: the yaw damping 1/tau; with it the free flight is stepped too (no closed form)."""
     (xf, yf), (xr, yr) = corners
     law_f, law_r = laws
 
@@ -274,7 +285,7 @@ def _nodes_python(
                     T = -mu * N * math.tanh((vX - r * rY) / v_reg)
                     FX += T
                     M += Y * T
-        return FX / m, FY / m, M / iz, d1, dd1, d2, dd2
+        return FX / m, FY / m, M / iz - yd * r, d1, dd1, d2, dd2
 
     def rk4(st: tuple[float, ...], f0: tuple[float, ...], h: float, dmf: float, dmr: float
             ) -> tuple[float, ...]:
@@ -341,7 +352,7 @@ def _nodes_python(
         in_contact = f0[1] != 0.0 or f0[3] > -_D_EPS_M or f0[5] > -_D_EPS_M
         if in_contact:
             free_flight_checked = False
-        elif not free_flight_checked and t < t_end:
+        elif not free_flight_checked and t < t_end and yd == 0.0:
             free_flight_checked = True
             t_next = _reentry_time(st, corners, t, t_end, h_max)
             if t_next is None:
@@ -475,7 +486,7 @@ def _sample(
             pens.append(d)
             normals.append(N)
             frictions.append(T)
-        aX, aY, rdot = FX / m, FY / m, M / iz
+        aX, aY, rdot = FX / m, FY / m, M / iz - vehicle.yaw_damping_per_s * r
         ax_b, ay_b = c * aX + sn_ * aY, -sn_ * aX + c * aY
         vx_b, vy_b = c * vX + sn_ * vY, -sn_ * vX + c * vY
     ax_s = ay_s = None

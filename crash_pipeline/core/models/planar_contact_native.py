@@ -76,7 +76,7 @@ def nodes_native(
     corners: tuple[tuple[float, float], tuple[float, float]],
     h_max: float,
     t_end: float,
-    reentry: Callable[..., float | None],
+    reentry: Callable[..., float | None] | None,
 ) -> tuple[Array, int]:
     """``planar_contact._nodes_python`` in C: the node table (rows t, state, rhs, d_max) and
     the step count. The free flight's re-entry search ``reentry`` (numpy) stays in Python:
@@ -100,7 +100,7 @@ def nodes_native(
         jump = math.nan
         if status.value == _RUN_END:
             break
-        if status.value == _RUN_CHECK:
+        if status.value == _RUN_CHECK and reentry is not None:
             t = float(io[_IO_T])
             t_next = reentry(io[_IO_ST:_IO_ST + 6].tolist(), corners, t, t_end, h_max)
             if t_next is None:

@@ -14,7 +14,7 @@
  * kind PL_FORCE_LAW, p = ForceLaw.packed() (force_law.h) */
 enum { PL_KELVIN = 0, PL_FORCE_LAW = 1 };
 /* the vehicle and friction: m, I_z, front corner (x, y), rear corner (x, y), mu, v_reg */
-enum { PV_M, PV_IZ, PV_XF, PV_YF, PV_XR, PV_YR, PV_MU, PV_VREG, PV_SIZE };
+enum { PV_M, PV_IZ, PV_XF, PV_YF, PV_XR, PV_YR, PV_MU, PV_VREG, PV_YD, PV_SIZE };
 /* the run's state, read and written: t, (X, Y, psi, vX, vY, r), the rhs (a_X, a_Y, r', d_f,
  * d'_f, d_r, d'_r) of the last node, d_max front and rear, steps taken, free flight checked */
 enum { IO_T, IO_ST, IO_F0 = IO_ST + 6, IO_DMF = IO_F0 + 7, IO_DMR, IO_NSTEPS, IO_CHECKED,
@@ -84,7 +84,7 @@ static void rhs(const model_t *md, double Y, double psi, double vX, double vY, d
            &FX, &FY, &M, &out[5], &out[6]);
     out[0] = FX / v[PV_M];
     out[1] = FY / v[PV_M];
-    out[2] = M / v[PV_IZ];
+    out[2] = M / v[PV_IZ] - v[PV_YD] * r;
 }
 
 static void rk4(const model_t *md, const double *st, const double *f0, double h, double dmf,
@@ -321,7 +321,7 @@ void planar_corners(const double *veh, int kind_f, const double *law_f, int kind
  * accelerations, the yaw acceleration and the body-frame velocity. */
 void planar_accelerations(const double *veh, long n, double *out)
 {
-    const double *Y = out + n, *vX = out + 3 * n, *vY = out + 4 * n;
+    const double *Y = out + n, *vX = out + 3 * n, *vY = out + 4 * n, *r = out + 5 * n;
     const double *c = out + OUT_COS * n, *s = out + OUT_SIN * n;
     double mu = veh[PV_MU];
     long q;
@@ -341,7 +341,7 @@ void planar_accelerations(const double *veh, long n, double *out)
         aY = FY / veh[PV_M];
         out[OUT_AX * n + q] = c[q] * aX + s[q] * aY;
         out[OUT_AY * n + q] = -s[q] * aX + c[q] * aY;
-        out[OUT_RDOT * n + q] = M / veh[PV_IZ];
+        out[OUT_RDOT * n + q] = M / veh[PV_IZ] - veh[PV_YD] * r[q];
         out[OUT_VX * n + q] = c[q] * vX[q] + s[q] * vY[q];
         out[OUT_VY * n + q] = -s[q] * vX[q] + c[q] * vY[q];
     }
