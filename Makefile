@@ -15,11 +15,12 @@ PKG_SRC := setup.py setup.cfg package.xml $(wildcard crash_pipeline/core/native/
 run: setup
 	$(VENV)/bin/crash-pipeline replay $(BAG) --out $(OUT)/$(notdir $(BAG))
 
-# Lint first (ruff, config in ruff.toml), then the suite. One BLAS thread: see
-# crash_pipeline/__init__.py (pytest imports numpy before the package).
+# Lint first (ruff, config in ruff.toml), then the suite on two workers (pytest-xdist), each
+# test file on one (module fixtures run once). One BLAS thread: see crash_pipeline/__init__.py
+# (pytest imports numpy before the package).
 test: setup
 	$(VENV)/bin/ruff check .
-	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -m pytest $(PYTEST_ARGS)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -m pytest -n 2 --dist loadfile $(PYTEST_ARGS)
 
 setup: $(VENV)/.pkg-installed
 

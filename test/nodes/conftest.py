@@ -73,3 +73,21 @@ def harness(tmp_path, monkeypatch):
     h = NodeHarness(tmp_path, monkeypatch)
     yield h
     h.close()
+
+
+def _numbers(doc, path=""):
+    """Every number in a JSON document, by its path."""
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from _numbers(v, f"{path}.{k}")
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            yield from _numbers(v, f"{path}[{i}]")
+    elif isinstance(doc, int | float) and not isinstance(doc, bool):
+        yield path, float(doc)
+
+
+@pytest.fixture
+def json_numbers():
+    """``json_numbers(doc)``: every number in a JSON document, by its path."""
+    return _numbers

@@ -1,15 +1,13 @@
-"""The whole node pipeline over real DDS: same numbers as analyze, deterministic recordings,
-flow control that waits instead of dropping, and clean failure."""
+"""The whole node pipeline over real DDS on the pole sample: same numbers as analyze,
+deterministic recordings, the timings and the figures (faults: test_pipeline_faults.py,
+other records: test_pipeline_records.py)."""
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -23,18 +21,6 @@ POLE = ROOT / "bags" / "pole_35kmh"
 EXE = Path(sys.executable).with_name("crash-pipeline")
 
 
-def numbers(doc, path=""):
-    """Every number in a JSON document, by its path."""
-    if isinstance(doc, dict):
-        for k, v in doc.items():
-            yield from numbers(v, f"{path}.{k}")
-    elif isinstance(doc, list):
-        for i, v in enumerate(doc):
-            yield from numbers(v, f"{path}[{i}]")
-    elif isinstance(doc, int | float) and not isinstance(doc, bool):
-        yield path, float(doc)
-
-
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("runs")
@@ -46,11 +32,11 @@ def runs(tmp_path_factory):
     return a_dir, r1_dir, r2_dir
 
 
-def test_replay_report_equals_analyze(runs):
+def test_replay_report_equals_analyze(runs, json_numbers):
     a_dir, r_dir, _ = runs
     a = json.loads((a_dir / "report.json").read_text())
     r = json.loads((r_dir / "report.json").read_text())
-    an, rn = dict(numbers(a)), dict(numbers(r))
+    an, rn = dict(json_numbers(a)), dict(json_numbers(r))
     assert set(an) <= set(rn)
     worst = max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an)
     assert worst <= 1e-9, worst
@@ -141,7 +127,7 @@ def test_missing_diagnosis_figure_data_are_a_pipeline_error(tmp_path):
     assert not list(tmp_path.glob("*.png"))
 
 
-def test_replay_honours_the_analysis_config(runs, tmp_path):
+def test_replay_honours_the_analysis_config(runs, tmp_path, json_numbers):
     """``replay --config``: another comparison class and evaluation window reach the nodes
     (the report equals analyze with that config, and differs from the default one)."""
     import yaml
@@ -159,7 +145,7 @@ def test_replay_honours_the_analysis_config(runs, tmp_path):
     a = json.loads((a_dir / "report.json").read_text())
     r = json.loads((tmp_path / "replay" / "report.json").read_text())
     default = json.loads((runs[1] / "report.json").read_text())
-    an, rn = dict(numbers(a)), dict(numbers(r))
+    an, rn = dict(json_numbers(a)), dict(json_numbers(r))
     assert max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an) <= 1e-9
     # the node-computed figures follow the config: peak of the CFC 180 comparison signal...
     assert r["kinematics"]["peak_decel_cfc60_g"] == pytest.approx(
@@ -168,201 +154,3 @@ def test_replay_honours_the_analysis_config(runs, tmp_path):
         default["kinematics"]["peak_decel_cfc60_g"], rel=1e-3)
     # ... and scores over the shorter window
     assert r["models"]["kelvin"]["rmse"] != default["models"]["kelvin"]["rmse"]
-
-
-def test_replay_waits_for_a_slow_consumer(harness, tmp_path):
-    """Real cfc node, the test as a slow last stage: the replay never runs more than its window
-    ahead and nothing is dropped."""
-    import rclpy
-    from crash_pipeline_msgs.msg import Ack, SampleBatch
-
-    from crash_pipeline import read_test
-    from crash_pipeline.nodes.common import READY
-    from crash_pipeline.nodes.qos import LOSSLESS
-    from crash_pipeline.nodes.replay_node import ReplayNode
-
-    h = harness
-    test = read_test(POLE)
-    h.start("crash_pipeline.nodes.cfc_node", {"sample_rate_hz": test.sample_rate_hz})
-    window = 3
-    replay = ReplayNode(test, nodes=["cfc_filter", "recorder"], batch_size=2000, window=window,
-                        namespace=h.ns)
-    seen: list[int] = []
-    ack_pub = h.node.create_publisher(Ack, "acks", LOSSLESS)
-
-    def slow(msg: SampleBatch) -> None:
-        time.sleep(0.05)  # a consumer much slower than the replay
-        seen.append(msg.seq)
-        ack_pub.publish(Ack(node="recorder", seq=msg.seq))
-
-    h.node.create_subscription(SampleBatch, "filtered", slow, LOSSLESS)
-    executor = rclpy.executors.SingleThreadedExecutor()
-    executor.add_node(h.node)
-    executor.add_node(replay)
-    ack_pub.publish(Ack(node="recorder", seq=READY))
-    deadline = time.monotonic() + 60
-    max_ahead = 0
-    while len(seen) < replay.n_batches:
-        if replay.all_ready:
-            replay.try_publish()
-            max_ahead = max(max_ahead, replay.next_seq - replay.recorded())
-        else:
-            ack_pub.publish(Ack(node="recorder", seq=READY))
-        executor.spin_once(timeout_sec=0.01)
-        assert time.monotonic() < deadline, "pipeline did not complete"
-    assert seen == list(range(replay.n_batches))
-    assert max_ahead <= window
-    executor.remove_node(replay)
-    replay.destroy_node()
-
-
-def _children(pid: int) -> list[int]:
-    out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True,
-                         text=True).stdout
-    return [int(x) for x in out.split()]
-
-
-def _start_replay(out: Path) -> subprocess.Popen:
-    return subprocess.Popen([str(EXE), "replay", str(POLE), "--out", str(out), "--rate", "1",
-                             "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-
-
-def _wait_for_nodes(proc: subprocess.Popen, n: int = 5, timeout_s: float = 60) -> list[int]:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        kids = _children(proc.pid)
-        if len(kids) >= n:
-            return kids
-        time.sleep(0.1)
-    raise AssertionError("replay never started its nodes")
-
-
-def _wait_until_streaming(out: Path, timeout_s: float = 60) -> None:
-    """The recorder has opened its file: the nodes are configured and the replay is on."""
-    deadline = time.monotonic() + timeout_s
-    while not list(out.glob(".staging-*/.results-*")):
-        assert time.monotonic() < deadline, "the replay never started streaming"
-        time.sleep(0.05)
-
-
-def _node_of(pid: int) -> str:
-    return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-
-
-@pytest.mark.parametrize("name, module", [("cfc_filter", "cfc_node"),
-                                          ("kinematics", "kinematics_node"),
-                                          ("kelvin_model", "model_node"),
-                                          ("diagnosis", "diagnosis_node"),
-                                          ("recorder", "recorder_node")])
-def test_killing_a_node_stops_the_run_naming_it(tmp_path, name, module):
-    out = tmp_path / "killed"
-    proc = _start_replay(out)
-    kids = _wait_for_nodes(proc)
-    _wait_until_streaming(out)
-    time.sleep(1.0)  # mid-replay: the record takes 3.3 s at --rate 1
-    victim = next(k for k in kids if module in _node_of(k))
-    os.kill(victim, signal.SIGKILL)
-    t0 = time.monotonic()
-    rc = proc.wait(timeout=30)
-    assert time.monotonic() - t0 < 5.0
-    err = proc.stderr.read()
-    assert rc == 3 and f"node {name} failed" in err and "Traceback" not in err
-    assert not any(Path(f"/proc/{k}").exists() and "Z" not in _stat(k) for k in kids)
-    assert not (out / "report.json").exists() and not (out / "results.mcap").exists()
-
-
-def _stat(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().split()[2]
-    except OSError:
-        return "Z"
-
-
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_interrupting_replay_stops_everything(tmp_path, sig):
-    out = tmp_path / "stopped"
-    proc = _start_replay(out)
-    kids = _wait_for_nodes(proc)
-    time.sleep(1.0)
-    proc.send_signal(sig)
-    t0 = time.monotonic()
-    rc = proc.wait(timeout=30)
-    assert time.monotonic() - t0 < 5.0
-    assert rc == 130, proc.stderr.read()
-    time.sleep(0.2)
-    assert not any(Path(f"/proc/{k}").exists() and _stat(k) != "Z" for k in kids)
-    assert not (out / "report.json").exists() and not (out / "results.mcap").exists()
-
-
-def test_two_replays_at_once_do_not_see_each_other(tmp_path):
-    """Each run has its own domain and namespace: run two on one machine at the same time."""
-    outs = [tmp_path / "a", tmp_path / "b"]
-    procs = [subprocess.Popen([str(EXE), "replay", str(POLE), "--out", str(o), "--no-plots"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for o in outs]
-    for p in procs:
-        assert p.wait(timeout=300) == 0, p.stderr.read()
-    pa, pb = (canonical_payloads(o) for o in outs)
-    assert pa == pb  # neither picked up the other's messages (and both are complete)
-    assert sum(1 for _ in pa["/crash_pipeline/kinematics"]) == len(
-        read_results(outs[0])["/crash_pipeline/filtered"])
-
-
-NHTSA_BAG = ROOT / "bags" / "nhtsa_7292"
-
-
-def test_replay_equals_analyze_on_the_real_nhtsa_test(tmp_path):
-    """One accelerometer, no gyro, 12.5 kHz, a vehicle that does not stop: still equal."""
-    bag = NHTSA_BAG
-    analyze_bag(bag, out=tmp_path / "a", plots=False)
-    run_replay(bag, out=tmp_path / "r", plots=False)
-    a = json.loads((tmp_path / "a" / "report.json").read_text())
-    r = json.loads((tmp_path / "r" / "report.json").read_text())
-    an, rn = dict(numbers(a)), dict(numbers(r))
-    assert set(an) <= set(rn)
-    assert max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an) <= 1e-9
-
-
-def test_long_record_replays_whole_and_equals_analyze(tmp_path):
-    """8 s record, crash at 3 s: every sample streams through the nodes (from the bag, chunk
-    by chunk), the summaries use the event window like analyze, and the numbers agree."""
-    from crash_pipeline.bench import scenarios
-    from crash_pipeline.bench.export import write_synthetic
-
-    sc = scenarios.pole_35kmh()
-    sc.n_samples, sc.contact_time_s = 80_000, 3.0
-    bag = write_synthetic(sc, tmp_path / "long")
-    a_dir, _ = analyze_bag(bag, out=tmp_path / "analyze", plots=False)
-    r_dir, _ = run_replay(bag, out=tmp_path / "replay", plots=False)
-    a = json.loads((a_dir / "report.json").read_text())
-    r = json.loads((r_dir / "report.json").read_text())
-    assert r["record_n_samples"] == 80_000 and r["n_samples"] == 50_001
-    assert r["analysis_window_s"] == pytest.approx([2.0, 7.0])
-    an, rn = dict(numbers(a)), dict(numbers(r))
-    worst = max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an)
-    assert worst <= 1e-9, worst
-    batches = read_results(r_dir)["/crash_pipeline/kinematics"]
-    assert [m.seq for m in batches] == list(range(len(batches)))
-    assert sum(len(m.t_s) for m in batches) == 80_000
-    assert math.isclose(r["kinematics"]["max_crush_m"], 0.4996, abs_tol=2e-3)
-
-
-def test_replay_corrects_a_lever_arm_like_analyze(tmp_path):
-    """One accelerometer off the CG in a yawing test: the kinematics node removes
-    alpha x r + omega x (omega x r) with the streamed yaw rate, to the same numbers."""
-    from crash_pipeline.bench import scenarios
-    from crash_pipeline.bench.export import write_synthetic
-
-    sc = scenarios.oblique_104kmh_20deg()
-    sc.sensor1_position_m, sc.sensor2_position_m = (0.4, 0.2, 0.0), (-0.3, 0.1, 0.0)
-    bag = write_synthetic(sc, tmp_path / "lever")
-    a_dir, _ = analyze_bag(bag, out=tmp_path / "analyze", plots=False)
-    r_dir, _ = run_replay(bag, out=tmp_path / "replay", plots=False, batch_size=700)
-    a = json.loads((a_dir / "report.json").read_text())
-    r = json.loads((r_dir / "report.json").read_text())
-    assert "lever arm r = [0.4, 0.2, 0.0] m corrected" in a["kinematics"]["accel_source"]
-    an, rn = dict(numbers(a)), dict(numbers(r))
-    worst = max(abs(an[k] - rn[k]) / max(abs(an[k]), 1e-300) for k in an)
-    assert worst <= 1e-9, worst
-    assert "kinematics.max_crush_m" in r["pipeline"]["computed_by_nodes"]

@@ -23,18 +23,6 @@ TOPICS = [f"/crash_pipeline/{t}" for t in ("filtered", "kinematics", "model", "r
                                            "summary")]
 
 
-def numbers(doc, path=""):
-    """Every number in a JSON document, by its path."""
-    if isinstance(doc, dict):
-        for k, v in doc.items():
-            yield from numbers(v, f"{path}.{k}")
-    elif isinstance(doc, list):
-        for i, v in enumerate(doc):
-            yield from numbers(v, f"{path}[{i}]")
-    elif isinstance(doc, int | float) and not isinstance(doc, bool):
-        yield path, float(doc)
-
-
 def payloads(out_dir: Path) -> dict[str, list[bytes]]:
     """Every message's payload by topic, in the file's order, read with the mcap library.
 
@@ -79,14 +67,14 @@ def test_composed_command_exits_0_and_writes_the_report(runs):
     assert (composed / "results.mcap").is_file() and (composed / "metadata.yaml").is_file()
 
 
-def test_composed_report_equals_the_multi_process_one(runs):
+def test_composed_report_equals_the_multi_process_one(runs, json_numbers):
     _, composed, multi = runs
     c = json.loads((composed / "report.json").read_text())
     m = json.loads((multi / "report.json").read_text())
     assert c["pipeline"]["nodes"] == m["pipeline"]["nodes"]
 
     def kept(doc):
-        return {k: v for k, v in numbers(doc) if not k.startswith(".pipeline.timings")}
+        return {k: v for k, v in json_numbers(doc) if not k.startswith(".pipeline.timings")}
 
     cn, mn = kept(c), kept(m)
     assert set(cn) == set(mn) and len(cn) > 100
