@@ -256,3 +256,16 @@ def test_a_yaw_inertia_fitted_with_friction_beside_it_is_not_the_friction() -> N
     alone = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
                                fit_yaw_inertia=True)
     assert abs(alone.yaw_inertia_kgm2 / true.yaw_inertia_kgm2 - 1.0) > 0.05
+
+
+def test_identification_recovers_the_tyres_yaw_damping() -> None:
+    true = PlanarVehicle(893.0, 1200.0, 3.64, 1.56, 1.54, yaw_damping_per_s=2.0)
+    t = np.arange(-0.01, 0.3, 5e-4)
+    clean = simulate_planar_contact(true, V0, ANGLE, 8.0e5, 6000.0, t)
+    rng = np.random.default_rng(5)
+    fit = fit_planar_contact(VEH, V0, ANGLE, t, clean.ax_cg_mps2 + rng.normal(0.0, 3.0, t.size),
+                             clean.ay_cg_mps2 + rng.normal(0.0, 3.0, t.size),
+                             clean.yaw_rate_radps + rng.normal(0.0, 0.02, t.size),
+                             window_s=(0.0, 0.3), fit_yaw_damping=True)
+    assert fit.yaw_damping_per_s == pytest.approx(2.0, rel=0.05)
+    assert fit.k_n_per_m == pytest.approx(8.0e5, rel=0.03)
