@@ -199,6 +199,10 @@ def fit_gaussian_sum(
         bounds=(lo, hi),
         method="trf",
         x_scale="jac",
+        # MATLAB's fit() defaults (TolFun = TolX = 1e-6), the seed's tool: tighter, the solver
+        # spends most of its evaluations on the last 1e-5 of the cost (pole: 1064 vs 179)
+        ftol=1e-6,
+        xtol=1e-6,
         max_nfev=max_nfev if max_nfev is not None else 200 * n_terms,
     )
     a, b, c = sol.x[0::3] * scale, sol.x[1::3] * span + t0, sol.x[2::3] * span

@@ -39,7 +39,11 @@ class ProblemBase:
         return sel
 
     def model60(self, k: float, c: float, effects) -> np.ndarray:
-        return self.filtered(self.simulate(k, c, effects).accel_mps2)
+        return self.filtered(self.simulate_accel(k, c, effects))
+
+    def simulate_accel(self, k: float, c: float, effects) -> np.ndarray:
+        """The simulated accelerometer channel(s) (what :meth:`model60` filters)."""
+        return self.simulate(k, c, effects).accel_mps2
 
     def resid(self, m60: np.ndarray) -> np.ndarray:
         r = (m60 - self.a60)[self.idx] * self.w[self.idx]
@@ -76,6 +80,12 @@ class FitProblem(ProblemBase):
         self.n_sims += 1
         return fx.simulate(self.t, self.data.mass_kg, self.data.v0_mps, k, c, effects,
                            yaw_rate_radps=self.yaw, yaw_acc_radps2=self.yaw_acc)
+
+    def simulate_accel(self, k: float, c: float, effects: Mapping[str, Mapping[str, float]]
+                       ) -> np.ndarray:
+        self.n_sims += 1
+        return fx.simulate_accel(self.t, self.data.mass_kg, self.data.v0_mps, k, c, effects,
+                                 yaw_rate_radps=self.yaw, yaw_acc_radps2=self.yaw_acc)
 
     def filtered(self, accel: np.ndarray) -> np.ndarray:
         return cfc_filter(accel, self.fs, self.data.comparison_cfc)

@@ -11,7 +11,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from crash_pipeline.core.effects.base import Effect, ParamSpec, Signals, TestScale
-from crash_pipeline.core.effects.kelvin_extended import EffectResponse, simulate
+from crash_pipeline.core.effects.kelvin_extended import (
+    EffectResponse,
+    simulate,
+    simulate_accel,
+)
 from crash_pipeline.core.effects.registry import CATALOGUE, effect, names_for, register
 
 __all__ = [
@@ -27,6 +31,7 @@ __all__ = [
     "param_specs",
     "register",
     "simulate",
+    "simulate_accel",
 ]
 
 #: the names of the 1D catalogue, in order

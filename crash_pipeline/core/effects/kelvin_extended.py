@@ -110,15 +110,19 @@ def _rk4_one_mass_native(lib, law: ForceLaw, m: float, v0: float, t0: float, h: 
 
 
 def _one_mass_solution(law: ForceLaw, m: float, v0: float, tau: float, t_end: float,
-                       h: float, tp: np.ndarray, drag_after: float) -> ContactSolution:
+                       h: float, tp: np.ndarray, drag_after: float, state: bool = True
+                       ) -> ContactSolution:
+    """``state=False``: the acceleration and force only (x, v on the samples are skipped, the
+    interpolation is most of a simulation's cost)."""
     tn, xn, vn, an, separated = _rk4_one_mass(law, m, v0, tau, t_end, h)
     inside = tp <= tn[-1]
     ti = tp[inside]
-    xp = np.empty(tp.size)
-    vp = np.empty(tp.size)
+    xp = np.empty(tp.size) if state else np.full(tp.size, math.nan)
+    vp = np.empty(tp.size) if state else np.full(tp.size, math.nan)
     ap = np.zeros(tp.size)
-    xp[inside] = hermite(ti, tn, xn, vn)
-    vp[inside] = hermite(ti, tn, vn, an)
+    if state:
+        xp[inside] = hermite(ti, tn, xn, vn)
+        vp[inside] = hermite(ti, tn, vn, an)
     ap[inside] = np.interp(ti, tn, an)
     if np.any(~inside):
         tt = tp[~inside] - tn[-1]
@@ -159,6 +163,23 @@ def simulate(t_s: np.ndarray, mass_kg: float, v0_mps: float, k_n_per_m: float,
     by the names of the effects' specs. Measurement effects that need the rotation take the
     measured yaw rate (and its derivative; else ``np.gradient``) on ``t_s``.
     """
+    return _simulate(t_s, mass_kg, v0_mps, k_n_per_m, c_ns_per_m, effects, yaw_rate_radps,
+                     yaw_acc_radps2, h_max_s, accel_only=False)
+
+
+def simulate_accel(t_s: np.ndarray, mass_kg: float, v0_mps: float, k_n_per_m: float,
+                   c_ns_per_m: float, effects: Mapping[str, Mapping[str, float]] | None = None,
+                   *, yaw_rate_radps: np.ndarray | None = None,
+                   yaw_acc_radps2: np.ndarray | None = None, h_max_s: float | None = None
+                   ) -> np.ndarray:
+    """What the accelerometer reads: ``simulate(...).accel_mps2``, the same numbers, without
+    the states, integrals and maximum crush an objective does not need."""
+    return _simulate(t_s, mass_kg, v0_mps, k_n_per_m, c_ns_per_m, effects, yaw_rate_radps,
+                     yaw_acc_radps2, h_max_s, accel_only=True)
+
+
+def _simulate(t_s, mass_kg, v0_mps, k_n_per_m, c_ns_per_m, effects, yaw_rate_radps,
+              yaw_acc_radps2, h_max_s, *, accel_only: bool):
     where = "effects.simulate"
     t = np.asarray(t_s, float)
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0.0):
@@ -199,8 +220,10 @@ def simulate(t_s: np.ndarray, mass_kg: float, v0_mps: float, k_n_per_m: float,
                     break
         if sol is None:
             sol = _one_mass_solution(law, m, v0, tau, t_end, 5e-4 if h_max_s is None
-                                     else h_max_s, tp, drag_after)
-        x[post], v[post], a[post], f[post] = sol.x, sol.v, sol.a, sol.force
+                                     else h_max_s, tp, drag_after, state=not accel_only)
+        a[post] = sol.a
+        if not accel_only:
+            x[post], v[post], f[post] = sol.x, sol.v, sol.force
         for key, val in sol.extra.items():
             extra[key] = np.zeros(n)
             extra[key][post] = val
@@ -217,12 +240,14 @@ def simulate(t_s: np.ndarray, mass_kg: float, v0_mps: float, k_n_per_m: float,
             a[j - 1] = w * sol.a_first + (1.0 - w) * a[j - 1] if drag_before > 0.0 \
                 else w * sol.a_first
             f[j - 1] = w * sol.f_first
-    x_max, t_max = _max_crush(sol)
-    channels = {"x": a.copy()}
+    channels = {"x": a if accel_only else a.copy()}
     signals = Signals(yaw_rate_radps, yaw_acc_radps2)
     for e in active:
         e.measure(channels, t, fx[e.name], signals)
     meas = channels["x"]
+    if accel_only:
+        return meas
+    x_max, t_max = _max_crush(sol)
     vm = v0 + cumtrapz0(t, meas)
     xmeas = cumtrapz0(t, vm)
     return EffectResponse(t_s=t, accel_mps2=meas, accel_cg_mps2=a, velocity_mps=v, crush_m=x,
