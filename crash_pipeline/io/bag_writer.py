@@ -22,12 +22,14 @@ from crash_pipeline.io.bag_contract import (
     SPEED,
     SPEED_TYPE,
 )
+from crash_pipeline.io.mcap_batch_writer import write_fixed_size
 from crash_pipeline.io.params import CrashParams, dump_params_yaml
 
 
 def imu_cdr(stamps_ns: np.ndarray, accel_mps2: np.ndarray, gyro_radps: np.ndarray | None,
-            frame_id: str) -> list[bytes]:
-    """Serialise ``sensor_msgs/msg/Imu`` messages to CDR (little endian), vectorised.
+            frame_id: str) -> np.ndarray:
+    """Serialise ``sensor_msgs/msg/Imu`` messages to CDR (little endian), vectorised: one
+    ``uint8`` row per message (all have the same size).
 
     Orientation is absent (``orientation_covariance[0] = -1``, REP-145), and so is the gyro when
     ``gyro_radps`` is None (``angular_velocity_covariance[0] = -1``). The layout is the one
@@ -52,8 +54,7 @@ def imu_cdr(stamps_ns: np.ndarray, accel_mps2: np.ndarray, gyro_radps: np.ndarra
     text = np.tile(np.frombuffer(name + b"\0" * pad, dtype=np.uint8), (n, 1))
     body = np.hstack([fixed, text, doubles.astype("<f8").view(np.uint8).reshape(n, 37 * 8)])
     enc = np.tile(np.array([0, 1, 0, 0], dtype=np.uint8), (n, 1))
-    rows = np.hstack([enc, body])
-    return [row.tobytes() for row in rows]
+    return np.hstack([enc, body])
 
 
 def write_test_bag(path: str | Path, *, stamps_ns: np.ndarray, accel1_mps2: np.ndarray,
@@ -97,10 +98,9 @@ def write_test_bag(path: str | Path, *, stamps_ns: np.ndarray, accel1_mps2: np.n
             streams = [(IMU1, imu_cdr(stamps_ns, accel1_mps2, gyro_radps, "imu1"))]
             if accel2_mps2 is not None:
                 streams.append((IMU2, imu_cdr(stamps_ns, accel2_mps2, None, "imu2")))
-            for topic, raws in streams:
+            for topic, rows in streams:
                 conn = writer.add_connection(topic, IMU_TYPE, typestore=store)
-                for stamp, raw in zip(stamps_ns.tolist(), raws, strict=True):
-                    writer.write(conn, stamp, raw)
+                write_fixed_size(writer, conn, stamps_ns, rows)
             if speed_mps is not None and speed_stamps_ns is not None:
                 conn = writer.add_connection(SPEED, SPEED_TYPE, typestore=store)
                 twist = store.types[SPEED_TYPE]
