@@ -15,7 +15,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 from crash_pipeline.errors import CrashInputError  # noqa: E402
-from crash_pipeline.io.bag_reader import read_test  # noqa: E402
 
 __all__ = ["CrashInputError", "cfc_filter", "iso18571_rating", "read_test"]
 
@@ -34,6 +33,10 @@ __version__ = _version()
 
 def __getattr__(name: str):
     # The core modules load lazily so that `import crash_pipeline` stays cheap for the nodes.
+    if name == "read_test":
+        from crash_pipeline.io.bag_reader import read_test
+
+        return read_test
     if name == "cfc_filter":
         from crash_pipeline.core.cfc import cfc_filter
 

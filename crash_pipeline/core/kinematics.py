@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import cumulative_trapezoid
-from scipy.ndimage import uniform_filter1d
 
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2
 
@@ -116,6 +114,10 @@ def integrate_from(
         # The lower limit sits on a sample: integrate from it exactly; an explicit y_at_t0
         # still wins (it may be the value just after a jump at contact).
         t0_s = float(t[i0])
+    # scipy.integrate and scipy.ndimage are imported where used: the nodes that import this
+    # module for its cheap helpers start ~0.5 s sooner
+    from scipy.integrate import cumulative_trapezoid
+
     y0 = float(np.interp(t0_s, t, v)) if y_at_t0 is None else float(y_at_t0)
     cum = cumulative_trapezoid(v, t, initial=0.0)
     out = np.empty_like(v)
@@ -282,6 +284,8 @@ def integrate_kinematics(
         t_zero = math.nan
 
     # End of pulse (rebound phase), see the docstring.
+    from scipy.ndimage import uniform_filter1d
+
     win = max(1, int(round(pulse_end_smooth_s / dt_s)))
     a_s = uniform_filter1d(a, size=win, mode="nearest") if win > 1 else a
     start = iz if iz >= 0 else ic + int(np.argmin(a_s[ic:]))
@@ -394,6 +398,8 @@ def detect_contact(
     n = a.size
     if n < 3:
         raise ValueError("accel_x_mps2: need at least 3 samples")
+    from scipy.ndimage import uniform_filter1d
+
     win = max(1, int(round(smooth_s * fs)))
     d = -(uniform_filter1d(a, size=win, mode="nearest") if win > 1 else a)
     hold = max(1, int(round(hold_s * fs)))

@@ -16,6 +16,8 @@ import json
 import sys
 
 import numpy as np
+import scipy.integrate  # noqa: F401 - integrate_kinematics needs it on the final batch: now
+import scipy.ndimage  # noqa: F401 - rather than while the last batch waits
 from crash_pipeline_msgs.msg import Kinematics, SampleBatch
 from rclpy.parameter import Parameter
 

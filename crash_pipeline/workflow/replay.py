@@ -326,8 +326,7 @@ def _execute(run: _Run) -> tuple[Path, dict]:
     from rclpy.signals import SignalHandlerOptions
 
     from crash_pipeline.nodes.replay_node import ReplayNode
-    from crash_pipeline.workflow.analysis import add_pulse_fits
-    from crash_pipeline.workflow.identify import fit_kelvin, fit_models, models_report
+    from crash_pipeline.workflow.identify import add_model_tasks, fit_kelvin, models_report
 
     test, timings = run.test, run.timings
     # Only what the nodes need before they can run (contact, v0, the model's parameters); the
@@ -345,25 +344,39 @@ def _execute(run: _Run) -> tuple[Path, dict]:
     figure_data = run.run_dir / FIGURE_DATA if run.plots else None
 
     def finish_offline() -> None:
-        add_pulse_fits(analysis)
-        report = report_dict(analysis)
-        models = None
-        if oe is not None:
-            models = fit_models(analysis, done={"kelvin": oe})
-            report["models"] = models_report(models)
-            report["models"]["kelvin"]["source"] = "identified by this run (output-error)"
-        else:
-            report["models"] = {"kelvin": {"method": given.method,
-                                           "source": f"given ({given.identified_from})"}}
-        deferred.update(report=report, models=models)
-        if run.plots:
-            from crash_pipeline.report.plots import write_plots
+        from crash_pipeline.workflow.analysis import pulse_fit_results, with_pulse_fits
+        from crash_pipeline.workflow.parallel import PRELOAD, PRELOAD_PLOTS, TaskGraph
 
-            # every figure but the diagnosis': this process is idle while the nodes finish.
-            # Into the private folder: a failed run leaves nothing of them in the output.
-            early = run.run_dir / EARLY_FIGURES
-            early.mkdir(exist_ok=True)
-            deferred["figures"] = write_plots(analysis, early, models)
+        # Composed, the nodes share this process's interpreter lock: the fits and figures go
+        # to two worker processes, so that the diagnosis of the record keeps it. Else they run
+        # here, one after the other, while the diagnosis node has the other core.
+        preload = PRELOAD + (PRELOAD_PLOTS if run.plots else ())
+        with TaskGraph(2 if run.composed else 1, preload=preload) as graph:
+            pulse = graph.add("pulse_fits", pulse_fit_results, analysis, priority=60.0)
+            full = graph.add_local("analysis", with_pulse_fits, analysis, pulse)
+            models = None if oe is None else add_model_tasks(graph, analysis,
+                                                             done={"kelvin": oe})
+            figures = None
+            if run.plots:
+                from crash_pipeline.report.plots import add_plot_tasks
+
+                # every figure but the diagnosis': into the private folder, so that a failed
+                # run leaves nothing of them in the output
+                early = run.run_dir / EARLY_FIGURES
+                early.mkdir(exist_ok=True)
+                figures = add_plot_tasks(graph, analysis, early, models, full=full)
+            report = report_dict(graph.result(full))
+            fitted = None
+            if models is not None:
+                fitted = graph.result(models)
+                report["models"] = models_report(fitted)
+                report["models"]["kelvin"]["source"] = "identified by this run (output-error)"
+            else:
+                report["models"] = {"kelvin": {"method": given.method,
+                                               "source": f"given ({given.identified_from})"}}
+            deferred.update(report=report, models=fitted)
+            if figures is not None:
+                deferred["figures"] = [f for f in graph.results(figures) if f is not None]
 
     timings["offline_analysis_s"] = time.perf_counter() - run.clock0
     marks: dict[str, float] = {}

@@ -16,7 +16,6 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from crash_pipeline.core.frames._arrays import vec3
 
@@ -117,6 +116,9 @@ def rpy_from_rotation_matrix(r: ArrayLike) -> NDArray[np.float64]:
     [-π/2, π/2], roll and yaw in [-π, π]; at gimbal lock (|pitch| = π/2) roll is set to 0 and
     yaw carries the whole rotation about the vertical.
     """
+    # imported here: scipy.spatial costs a node process ~0.5 s of start-up it rarely needs
+    from scipy.spatial.transform import Rotation
+
     m = np.asarray(r, dtype=np.float64)
     with warnings.catch_warnings():
         # SciPy warns at gimbal lock and then applies the documented roll = 0 choice
