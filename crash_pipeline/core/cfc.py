@@ -21,6 +21,7 @@ All frequencies are in Hz, sample rates in Hz (samples per second); the samples 
 
 from __future__ import annotations
 
+import ctypes
 import math
 import warnings
 from functools import lru_cache
@@ -28,8 +29,10 @@ from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
+from numpy.polynomial.polynomial import polyval
 from numpy.typing import ArrayLike
-from scipy.signal import freqz, lfilter
+
+from crash_pipeline.core.native import as_double_ptr, kernel
 
 __all__ = [
     "CFC_CORRIDOR_HZ",
@@ -148,7 +151,33 @@ def _df2t_state(b: np.ndarray, a: np.ndarray, x1, x2, y1, y2) -> np.ndarray:
     """
     z0 = b[1] * x1 + b[2] * x2 - a[1] * y1 - a[2] * y2
     z1 = b[2] * x1 - a[2] * y1
-    return np.stack(np.broadcast_arrays(z0, z1), axis=-1)
+    out = np.empty(np.broadcast_shapes(np.shape(z0), np.shape(z1)) + (2,))
+    out[..., 0] = z0
+    out[..., 1] = z1
+    return out
+
+
+def second_order_filter(b: np.ndarray, a: np.ndarray, x: np.ndarray, zi: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.signal.lfilter(b, a, x, axis=-1, zi=zi)`` for one second-order section with
+    ``a[0] = 1`` on (channels, N) samples: the same floats, from the compiled loop of
+    ``core/native/biquad.c`` when it is built (lfilter's recursion statement for statement;
+    lfilter's per-call overhead is most of the cost of a short record), else from lfilter."""
+    lib = kernel("biquad") if len(b) == 3 and len(a) == 3 and a[0] == 1.0 else None
+    if lib is None:
+        # imported here: scipy.signal costs a process ~1.5 s to import
+        from scipy.signal import lfilter
+
+        return lfilter(b, a, x, axis=-1, zi=zi)
+    xc = np.ascontiguousarray(x, dtype=np.float64)
+    rows, n = xc.shape
+    y = np.empty((rows, n))
+    z = np.array(np.broadcast_to(zi, (rows, 2)), dtype=np.float64, order="C")
+    bb = np.ascontiguousarray(b, dtype=np.float64)
+    aa = np.ascontiguousarray(a, dtype=np.float64)
+    lib.biquad_rows(as_double_ptr(bb), as_double_ptr(aa), as_double_ptr(xc), as_double_ptr(y),
+                    ctypes.c_long(rows), ctypes.c_long(n), as_double_ptr(z))
+    return y, z
 
 
 def _annex_start_state(b: np.ndarray, a: np.ndarray, tab: np.ndarray, mean10: np.ndarray):
@@ -205,7 +234,7 @@ def _annex_filter_2d(x: np.ndarray, b: np.ndarray, a: np.ndarray, nadd: int) -> 
     # Forward pass: outputs 0 and 1 are the mean of the first 10 table entries; lfilter runs
     # from index 2 with the state the Annex loop has there. fwd[:, j] is FilterTab[j + 2].
     mean_f = tab[:, :10].mean(axis=1)
-    fwd, _ = lfilter(b, a, tab[:, 2:], axis=-1, zi=_annex_start_state(b, a, tab, mean_f))
+    fwd, _ = second_order_filter(b, a, tab[:, 2:], _annex_start_state(b, a, tab, mean_f))
 
     # Backward pass over the forward result, reversed. Its start mean covers FilterTab[m-10:],
     # which for m < 12 (N = 4) reaches the two forward start values.
@@ -215,8 +244,7 @@ def _annex_filter_2d(x: np.ndarray, b: np.ndarray, a: np.ndarray, nadd: int) -> 
     # Only FilterTab[nadd : nadd+N] is kept, so the backward loop is run from m-3 down to
     # nadd (rev indices 2 .. m-1-nadd); nadd >= 3 here, so the forward start values at
     # FilterTab[0..1] are never inputs of what is kept.
-    bwd, _ = lfilter(b, a, rev[:, 2:m - nadd], axis=-1,
-                     zi=_annex_start_state(b, a, rev, mean_b))
+    bwd, _ = second_order_filter(b, a, rev[:, 2:m - nadd], _annex_start_state(b, a, rev, mean_b))
     return bwd[:, nadd - 2:][:, ::-1]
 
 
@@ -327,7 +355,11 @@ def cfc_frequency_response(freqs_hz: ArrayLike, sample_rate_hz: float, cfc: int)
     """
     b, a = cfc_coefficients(sample_rate_hz, cfc)
     f = np.asarray(freqs_hz, dtype=np.float64)
-    _, h = freqz(b, a, worN=f.ravel(), fs=float(sample_rate_hz))
+    # H = B(z^-1) / A(z^-1) at z = e^{j w}, as scipy.signal.freqz evaluates it at given
+    # frequencies (its polynomial branch; the tests compare): numpy only, so that a node's
+    # first filtered batch does not wait for scipy.signal to be imported
+    zm1 = np.exp(-2j * np.pi * f.ravel() / float(sample_rate_hz))
+    h = polyval(zm1, b) / polyval(zm1, a)
     with np.errstate(divide="ignore"):
         return (20.0 * np.log10(np.abs(h) ** 2)).reshape(f.shape)
 

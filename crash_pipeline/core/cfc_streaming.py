@@ -12,7 +12,6 @@ import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.signal import lfilter
 
 from crash_pipeline.core.cfc import (
     CFCWarning,
@@ -24,6 +23,7 @@ from crash_pipeline.core.cfc import (
     _n_add_points,
     cfc_coefficients,
     cfc_filter,
+    second_order_filter,
 )
 
 __all__ = ["StreamingCFC"]
@@ -161,7 +161,7 @@ class StreamingCFC:
             self._head = []
             self._start_forward(x)
         else:
-            y, self._zf = lfilter(self._b, self._a, x, axis=-1, zi=self._zf)
+            y, self._zf = second_order_filter(self._b, self._a, x, self._zf)
             self._fwd = np.concatenate([self._fwd, y], axis=1)
             self._tail = np.concatenate([self._tail, x], axis=1)[:, -(self._nadd + 1):]
         return self._shape_out(self._release())
@@ -183,11 +183,11 @@ class StreamingCFC:
             b, a, nadd = self._b, self._a, self._nadd
             tail = self._tail  # x[N-1-nadd .. N-1]
             ext = 2.0 * tail[:, nadd:nadd + 1] - tail[:, nadd - 1::-1]  # 2·S[N-1] - S[N-i-2]
-            y_ext, _ = lfilter(b, a, ext, axis=-1, zi=self._zf)
+            y_ext, _ = second_order_filter(b, a, ext, self._zf)
             g = np.concatenate([self._fwd, y_ext], axis=1)
             mean_b = g[:, -10:].mean(axis=1)
             rev = g[:, ::-1]
-            out, _ = lfilter(b, a, rev[:, 2:], axis=-1, zi=_annex_start_state(b, a, rev, mean_b))
+            out, _ = second_order_filter(b, a, rev[:, 2:], _annex_start_state(b, a, rev, mean_b))
             n_fwd = self._fwd.shape[1]
             return self._shape_out(out[:, g.shape[1] - n_fwd - 2:][:, ::-1])
         finally:
@@ -226,7 +226,7 @@ class StreamingCFC:
         left = 2.0 * x[:, :1] - x[:, nadd:0:-1]  # Tab[nadd-i-1] = 2·S[0] - S[i+1]
         tab = np.concatenate([left, x], axis=1)
         mean_f = tab[:, :10].mean(axis=1)
-        y, self._zf = lfilter(b, a, tab[:, 2:], axis=-1, zi=_annex_start_state(b, a, tab, mean_f))
+        y, self._zf = second_order_filter(b, a, tab[:, 2:], _annex_start_state(b, a, tab, mean_f))
         self._fwd = y[:, nadd - 2:]  # forward outputs of the record samples
         self._tail = x[:, -(nadd + 1):]
 
@@ -242,7 +242,7 @@ class StreamingCFC:
         s = r1 - r0  # slope per sample, in backward time
         x1, x2 = r0 - s, r0 - 2.0 * s  # the straight line continued before the window start
         zi = _df2t_state(b, a, x1, x2, x1 - s * self._tau, x2 - s * self._tau)
-        out, _ = lfilter(b, a, rev, axis=-1, zi=zi)
+        out, _ = second_order_filter(b, a, rev, zi)
         keep = w - self._window
         self._fwd = fwd[:, keep:].copy()
         return out[:, self._window:][:, ::-1]
