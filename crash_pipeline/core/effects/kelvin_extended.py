@@ -215,7 +215,8 @@ def _simulate(t_s, mass_kg, v0_mps, k_n_per_m, c_ns_per_m, effects, yaw_rate_rad
         for e in active:
             if e.kind == STRUCTURE:
                 sol = e.contact_solution(law, fx[e.name], m, v0, tau, t_end,  # type: ignore
-                                         1e-3 if h_max_s is None else h_max_s, tp, drag_after)
+                                         1e-3 if h_max_s is None else h_max_s, tp, drag_after,
+                                         state=not accel_only)
                 if sol is not None:
                     break
         if sol is None:

@@ -84,8 +84,10 @@ class SecondMass(Effect):
 
     def contact_solution(self, body_law: ForceLawFn, params: Mapping[str, float], mass_kg: float,
                          v0_mps: float, tau: float, t_end: float, h: float, tp: np.ndarray,
-                         drag_after_mps2: float) -> ContactSolution | None:
-        """Body and engine from contact to the end (None: no engine mass, one body)."""
+                         drag_after_mps2: float, state: bool = True) -> ContactSolution | None:
+        """Body and engine from contact to the end (None: no engine mass, one body).
+        ``state=False``: the body's acceleration and the barrier force only (positions and
+        velocities on the samples are NaN: an objective needs only what is measured)."""
         sm = self.complete(params, mass_kg)
         m, m2 = mass_kg, float(sm["mass_kg"])
         if m2 <= 0.0:
@@ -101,11 +103,14 @@ class SecondMass(Effect):
         ti = tp[inside]
         xp, vp, ap, fp = (np.zeros(tp.size) for _ in range(4))
         xe = np.zeros(tp.size)
-        xp[inside] = hermite(ti, tn, x1, v1)
-        vp[inside] = hermite(ti, tn, v1, a1)
+        if state:
+            xp[inside] = hermite(ti, tn, x1, v1)
+            vp[inside] = hermite(ti, tn, v1, a1)
+            xe[inside] = hermite(ti, tn, x2, v2)
+        else:
+            xp[inside] = vp[inside] = xe[inside] = np.nan
         ap[inside] = np.interp(ti, tn, a1)
         fp[inside] = np.interp(ti, tn, fb)
-        xe[inside] = hermite(ti, tn, x2, v2)
         sep_v = math.nan
         if free and np.any(~inside):
             tt = tp[~inside] - tn[-1]
