@@ -67,16 +67,25 @@ def plot_spectra(a: Analysis, path: Path) -> Path:
     fig, axs = plt.subplots(len(axes), 1, figsize=(9, 2.4 * len(axes)), sharex=True,
                             squeeze=False)
     rate = a.test.sample_rate_hz
+    f_max = min(rate / 2, 2.5 * a.config.component_cfc * 2)
     for ax, axis in zip(axs[:, 0], axes, strict=True):
         name = f"accel1_{axis}_mps2"
+        top = 0.0
         for data, label, style in ((a.test.accel(axis), "raw", "0.55"),
                                    (a.filtered[a.config.integration_cfc][name],
                                     f"CFC {a.config.integration_cfc}", "C0")):
             f, amp = amplitude_spectrum(data, rate, t_start_s=t0, t_end_s=t1)
-            ax.semilogy(f, np.maximum(amp / G, 1e-6), color=style, lw=0.8, label=label)
+            shown = f <= f_max
+            top = max(top, float(np.max(amp[shown])) / G)
+            ax.semilogy(f[shown], np.maximum(amp[shown] / G, 1e-6), color=style, lw=0.8,
+                        label=label)
         ax.set_ylabel(f"|A| {axis} [g]")
-        ax.set_xlim(0, min(rate / 2, 2.5 * a.config.component_cfc * 2))
-        ax.grid(alpha=0.3, which="both")
+        ax.set_xlim(0, f_max)
+        # six decades below the peak: what a filter does is visible, and a log axis over the
+        # 1e-6 g floor would be mostly empty (and its ticks most of the drawing time)
+        if top > 0.0:
+            ax.set_ylim(max(top * 1e-6, 1e-6), top * 2.0)
+        ax.grid(alpha=0.3, which="major")
         ax.legend(fontsize=8)
     axs[-1, 0].set_xlabel("frequency [Hz]")
     axs[0, 0].set_title("amplitude spectrum over the event window (Hann)")
