@@ -1,6 +1,10 @@
-"""The `ros2 run` contract: colcon builds this repository (with msg_defs), installs the node
+"""The `ros2 run` contract: colcon builds this repository's package, installs the node
 executables into <prefix>/lib/crash_pipeline and registers the package in the ament index;
-`replay` is then resolved and run exactly as `ros2 run crash_pipeline replay` would."""
+`replay` is then resolved and run exactly as `ros2 run crash_pipeline replay` would.
+
+The interfaces (msg_defs, crash_pipeline_msgs) come from the underlay, the venv, where
+`make setup` built and installed them from the same CMakeLists with CMake: building them a
+second time with colcon took 90 s of the suite and tests rosidl rather than this package."""
 
 from __future__ import annotations
 
@@ -24,7 +28,7 @@ def workspace(tmp_path_factory) -> Path:
                AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV))
     proc = subprocess.run(
         [str(VENV / "bin" / "colcon"), "--log-base", str(ws / "log"), "build",
-         "--base-paths", str(ROOT), str(ROOT / "msg_defs"),
+         "--base-paths", str(ROOT), "--packages-select", "crash_pipeline",
          "--build-base", str(ws / "build"), "--install-base", str(ws / "install"),
          "--cmake-args", f"-DPython3_EXECUTABLE={sys.executable}", "-DBUILD_TESTING=OFF"],
         cwd=ws, env=env, capture_output=True, text=True, timeout=600)
@@ -33,15 +37,10 @@ def workspace(tmp_path_factory) -> Path:
 
 
 def _ros_env(install: Path) -> dict[str, str]:
-    """What sourcing install/setup.bash sets, for these two packages."""
+    """What sourcing install/setup.bash sets for this package, over the venv's underlay."""
     site = "lib/python3.11/site-packages"
-    return dict(os.environ,
-                AMENT_PREFIX_PATH=f"{install / 'crash_pipeline'}:"
-                                  f"{install / 'crash_pipeline_msgs'}:{VENV}",
-                PYTHONPATH=f"{install / 'crash_pipeline' / site}:"
-                           f"{install / 'crash_pipeline_msgs' / site}",
-                LD_LIBRARY_PATH=f"{install / 'crash_pipeline_msgs' / 'lib'}:"
-                                f"{os.environ.get('LD_LIBRARY_PATH', '')}")
+    return dict(os.environ, AMENT_PREFIX_PATH=f"{install / 'crash_pipeline'}:{VENV}",
+                PYTHONPATH=f"{install / 'crash_pipeline' / site}")
 
 
 def test_colcon_installs_executables_and_ament_index(workspace):
