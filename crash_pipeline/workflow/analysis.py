@@ -37,7 +37,7 @@ from crash_pipeline.workflow.checks import (
 )
 from crash_pipeline.workflow.config import AnalysisConfig, load_config
 
-__all__ = ["Analysis", "AnalysisConfig", "PulseFits", "add_pulse_fits", "analyze_signals",
+__all__ = ["Analysis", "AnalysisConfig", "PulseFits", "analyze_signals",
            "cg_accel", "cg_acceleration", "cg_channel_plan", "kinematics_summary", "load_config",
            "pulse_fit_results", "raw_longitudinal_accel", "with_pulse_fits"]
 
@@ -82,8 +82,9 @@ def analyze_signals(test: CrashTest, config: AnalysisConfig | None = None, *,
                     pulse_fits: bool = True) -> Analysis:
     """Filter, detect contact, integrate, transform and approximate one test (seed ch. 4).
 
-    ``pulse_fits=False`` leaves the pulse approximations for :func:`add_pulse_fits` (the replay
-    computes them while its nodes run: they are not needed to start the pipeline).
+    ``pulse_fits=False`` leaves the pulse approximations for :func:`pulse_fit_results` and
+    :func:`with_pulse_fits` (analyze and the replay compute them beside the other fits: they
+    are not needed to start the pipeline).
     """
     config = config or load_config()
     if "x" not in test.accel_axes:
@@ -160,12 +161,6 @@ def pulse_fit_results(a: Analysis) -> PulseFits:
     """The pulse approximations of an analysis made with ``pulse_fits=False``."""
     return _pulse_fits(a.test, a.accel_x_raw_mps2, a.contact_time_s, a.impact_speed_mps,
                        a.kinematics, a.config)
-
-
-def add_pulse_fits(a: Analysis) -> Analysis:
-    """Complete an analysis made with ``pulse_fits=False`` (same numbers as in one go)."""
-    a.pulse_fits, a.pulse_fit_curves, a.pulse_fit_crush_m = pulse_fit_results(a)
-    return a
 
 
 def with_pulse_fits(a: Analysis, fits: PulseFits) -> Analysis:
