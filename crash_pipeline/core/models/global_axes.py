@@ -8,7 +8,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from crash_pipeline.core.models.kelvin1d import Kelvin1D, ModelResponse, _Trajectory
 
@@ -44,6 +43,9 @@ def integrate_segments(rhs, t: np.ndarray, edges: list[float], y0: np.ndarray,
     The segments end at the separation instants, where the contact force has a kink, so the
     integrator never steps across one.
     """
+    # imported here: the model node imports this package for the stepper alone
+    from scipy.integrate import solve_ivp
+
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         if b <= a:
             continue
