@@ -34,14 +34,16 @@ NODES = {
     "recorder": "crash_pipeline.nodes.recorder_node:main",
 }
 
-# The core's compiled inner loops (crash_pipeline/core/native): one extension per C file, called
-# through ctypes. No fused multiply-add, so that they give the floats of their Python reference.
-NATIVE = HERE / PACKAGE / "core" / "native"
+# Compiled parts, one extension per C file, called through ctypes: the core's inner loops
+# (crash_pipeline/core/native; no fused multiply-add, so that they give the floats of their
+# Python reference) and the node processes' watchdog (crash_pipeline/nodes/native).
+NATIVE_DIRS = [HERE / PACKAGE / "core" / "native", HERE / PACKAGE / "nodes" / "native"]
 EXTENSIONS = [
-    Extension(f"{PACKAGE}.core.native._{src.stem}", [str(src.relative_to(HERE))],
-              depends=[str(h.relative_to(HERE)) for h in sorted(NATIVE.glob("*.h"))],
+    Extension(".".join(src.relative_to(HERE).parent.parts + (f"_{src.stem}",)),
+              [str(src.relative_to(HERE))],
+              depends=[str(h.relative_to(HERE)) for h in sorted(native.glob("*.h"))],
               extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"])
-    for src in sorted(NATIVE.glob("*.c"))
+    for native in NATIVE_DIRS for src in sorted(native.glob("*.c"))
 ]
 
 setup(

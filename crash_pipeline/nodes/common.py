@@ -16,6 +16,7 @@ not declare (a typo in the parameters file) is refused rather than silently igno
 from __future__ import annotations
 
 import array
+import faulthandler
 import math
 import os
 import signal
@@ -41,7 +42,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from crash_pipeline.nodes import cdr
+from crash_pipeline.nodes import cdr, watchdog
 from crash_pipeline.nodes.qos import LOSSLESS
 
 #: Ack.seq a node sends once all its inputs and outputs are matched (it is safe to start).
@@ -369,9 +370,8 @@ class NodeWatch:
                       "(stalled peer?)")
 
 
-def spin_node(node: PipelineNode) -> int:
+def spin_node(node: PipelineNode, executor: SingleThreadedExecutor) -> int:
     """Spin until the node is done (0) or has failed (3); ``node.failure`` says why."""
-    executor = SingleThreadedExecutor()
     executor.add_node(node)
     watch = NodeWatch(node)
     try:
@@ -386,9 +386,6 @@ def spin_node(node: PipelineNode) -> int:
             watch.check(time.monotonic())
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
-    finally:
-        executor.remove_node(node)
-        executor.shutdown(timeout_sec=0.0)
 
 
 def build_node(factory: type[PipelineNode]) -> PipelineNode:
@@ -418,15 +415,18 @@ def _wait_for_params_file(timeout_s: float = 120.0) -> None:
         time.sleep(0.01)
 
 
+#: how long a finished node's DDS teardown may take before its watchdog ends the process
+TEARDOWN_TIMEOUT_S = 5.0
+
+
+def _fatal_line(name: str, message: str) -> str:
+    return f"{name}: error: {' '.join(message.split())}\n"
+
+
 def _fatal(name: str, message: str) -> None:
     """The one line a failing node leaves on stderr (the replay quotes it, naming the node)."""
-    print(f"{name}: error: {' '.join(message.split())}", file=sys.stderr, flush=True)
-
-
-def _exit_now(rc: int, name: str, fatal: str | None) -> None:
-    if fatal is not None:
-        _fatal(name, fatal)
-    os._exit(rc)
+    sys.stderr.write(_fatal_line(name, message))
+    sys.stderr.flush()
 
 
 def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> int:
@@ -449,11 +449,12 @@ def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> 
         _fatal(factory.NAME, f"{type(err).__name__}: {err}")
         return EXIT_FAILED
     node = None
+    executor = SingleThreadedExecutor()
     rc = EXIT_FAILED
     fatal: str | None = None
     try:
         node = build_node(factory)
-        rc = spin_node(node)
+        rc = spin_node(node, executor)
         if rc == EXIT_FAILED:
             fatal = node.failure or "failed"
     except KeyboardInterrupt:
@@ -465,17 +466,20 @@ def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> 
         rc = EXIT_FAILED
     finally:
         name = node.get_name() if node is not None else factory.NAME
-        # The node's work is done (or failed) here; a DDS participant can take long to go
-        # away when its peers vanish first, so a watchdog ends the process if shutting down
-        # hangs: nothing of value is lost at this point.
-        watchdog = threading.Timer(5.0, _exit_now, args=(rc, name, fatal))
-        watchdog.daemon = True
-        watchdog.start()
+        # The node's work is done (or failed) here. Destroying its DDS entities can block in
+        # Fast DDS, with the interpreter lock held, when peers vanish at the same time; a C
+        # watchdog then ends the process with the node's status: nothing of value is lost now.
+        # It stays armed through interpreter finalization, which can block the same way.
+        # where it blocked goes to the node's log first (the cause to report upstream)
+        faulthandler.dump_traceback_later(0.8 * TEARDOWN_TIMEOUT_S)
+        last = _fatal_line(name, fatal) if fatal is not None else ""
+        watchdog.arm(TEARDOWN_TIMEOUT_S, rc, last + f"{name}: warning: DDS teardown took over "
+                     f"{TEARDOWN_TIMEOUT_S:g} s; the process ended without it\n")
+        executor.shutdown(timeout_sec=0.0)
         if node is not None:
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
-        watchdog.cancel()
         if fatal is not None:  # last, after whatever the node logged while stopping
             _fatal(name, fatal)
     return rc

@@ -1,0 +1,49 @@
+"""The node processes' teardown watchdog (``crash_pipeline.nodes.watchdog``) ends a process
+that is blocked in C with the interpreter lock held, which no Python thread can do."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import pytest
+
+from crash_pipeline.nodes import watchdog
+
+# libc's sleep called through ctypes.PyDLL keeps the interpreter lock, like a C++ call
+# that blocks inside a DDS teardown; a Python timer armed before it cannot fire.
+BLOCKED = """
+import ctypes, sys, threading, os
+from crash_pipeline.nodes import watchdog
+{arm}
+threading.Timer(0.2, lambda: (os.write(1, b"python ran"), os._exit(9))).start()
+ctypes.PyDLL(None).sleep({sleep})
+sys.exit(0)
+"""
+
+
+def _run(arm: str, sleep: int) -> tuple[subprocess.CompletedProcess, float]:
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-c", BLOCKED.format(arm=arm, sleep=sleep)],
+                          capture_output=True, text=True, timeout=60)
+    return proc, time.monotonic() - t0
+
+
+@pytest.mark.skipif(not watchdog.native(), reason="the compiled watchdog is not built")
+def test_watchdog_ends_a_process_blocked_with_the_lock_held():
+    proc, wall = _run('watchdog.arm(0.5, 7, "node: warning: teardown hung\\n")', sleep=20)
+    assert proc.returncode == 7, proc.stderr
+    assert proc.stderr == "node: warning: teardown hung\n"
+    assert "python ran" not in proc.stdout  # the lock was held throughout
+    assert wall < 10.0
+
+
+@pytest.mark.skipif(not watchdog.native(), reason="the compiled watchdog is not built")
+def test_disarmed_or_rearmed_watchdog_does_not_fire():
+    # disarmed: the blocked call returns, then the Python timer (overdue) runs
+    proc, _ = _run("watchdog.arm(0.3, 7, 'x'); watchdog.disarm()", sleep=1)
+    assert proc.returncode == 9 and proc.stdout == "python ran" and proc.stderr == ""
+    # re-armed: only the last one counts
+    proc, _ = _run("watchdog.arm(0.3, 7, 'first'); watchdog.arm(0.6, 5, 'second')", sleep=20)
+    assert proc.returncode == 5 and proc.stderr == "second"
