@@ -91,6 +91,23 @@ def test_oblique_planar_exit_matches_truth():
     assert any("never reaches zero" in n for n in report["notes"])
 
 
+def test_exit_taken_where_a_sliding_car_leaves_the_barrier(tmp_path):
+    """A car that slides along the face past the event window (randomised oblique case 6 of
+    seed 7100: barrier friction, the bench's last contact at 0.54 s): the exit speed and
+    angle are the truth's at the loss of contact, not those half-way along the face."""
+    from crash_pipeline.bench import suites
+
+    bag = write_synthetic(suites.oblique_case(7100, 6), tmp_path / "slide")
+    truth = json.loads(truth_path(bag).read_text())
+    a = analyze_signals(read_test(bag), pulse_fits=False)
+    planar = report_dict(a)["kinematics"]["planar"]
+    assert truth["t_separation_s"] > 2.0 * a.config.event_window_s  # the case is what it says
+    assert planar["exit_time_s"] == pytest.approx(truth["t_separation_s"], abs=0.03)
+    assert abs(planar["exit_angle_deg"] - truth["exit_angle_deg"]) < 0.5
+    assert planar["exit_speed_mps"] == pytest.approx(truth["exit_speed_mps"], rel=0.01)
+    assert -planar["delta_v_y_mps"] == pytest.approx(truth["delta_v_normal_mps"], rel=0.02)
+
+
 def test_unmeasured_axes_are_never_analysed(tmp_path):
     doc = yaml.safe_load((BAGS / "pole_35kmh.params.yaml").read_text())
     doc["/**"]["ros__parameters"]["accel_axes"] = ["x"]

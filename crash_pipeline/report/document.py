@@ -9,7 +9,11 @@ import numpy as np
 
 from crash_pipeline.core.cg import cg_acceleration
 from crash_pipeline.core.en12767 import en12767_report
-from crash_pipeline.core.frames import PlanarKinematics
+from crash_pipeline.core.frames import (
+    OBLIQUE_ANGLE_DEG,
+    PlanarKinematics,
+    loss_of_contact_index,
+)
 from crash_pipeline.core.kinematics import kinematics_summary
 from crash_pipeline.core.severity import severity_report
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
@@ -21,21 +25,30 @@ def _finite(x: float) -> float | None:
 
 
 def planar_section(planar: PlanarKinematics, i_end: int, impact_speed_mps: float,
-                   impact_angle_deg: float) -> dict[str, Any]:
-    """``kinematics.planar``: speed and direction at the end of the event window.
+                   impact_angle_deg: float, sample_rate_hz: float) -> dict[str, Any]:
+    """``kinematics.planar``: speed and direction after the impact, position at the end of
+    the event window.
 
     Global frame: X the reference direction (the barrier face in a barrier test), heading at
-    contact = the impact angle. The exit angle is measured from the barrier face, negative
-    when the car moves away from it (for a barrier on the right, a negative impact angle, the
-    sign is mirrored so that this holds).
+    contact = the impact angle. In a barrier-face test (|impact angle| >= 5 deg) the exit
+    speed and angle are taken where the car leaves the face
+    (:func:`~crash_pipeline.core.frames.loss_of_contact_index`), else, and when no contact
+    force is found, at the end of the event window; ``exit_time_s`` from contact. The exit
+    angle is measured from the barrier face, negative when the car moves away from it (for
+    a barrier on the right, a negative impact angle, the sign is mirrored so that this holds).
     """
-    vx, vy = planar.vx_global_mps[i_end], planar.vy_global_mps[i_end]
+    i_exit = (loss_of_contact_index(planar, sample_rate_hz)
+              if abs(impact_angle_deg) >= OBLIQUE_ANGLE_DEG else None)
+    if i_exit is None:
+        i_exit = i_end
+    vx, vy = planar.vx_global_mps[i_exit], planar.vy_global_mps[i_exit]
     side = -1.0 if impact_angle_deg < 0.0 else 1.0
     return {
         "position_at_window_end_m": [float(planar.x_global_m[i_end]),
                                      float(planar.y_global_m[i_end])],
         "exit_speed_mps": float(np.hypot(vx, vy)),
         "exit_angle_deg": float(side * np.degrees(np.arctan2(vy, vx))),
+        "exit_time_s": float(planar.t_s[i_exit] - planar.contact_time_s),
         "delta_v_y_mps": float(vy - impact_speed_mps * np.sin(np.radians(impact_angle_deg))),
     }
 
@@ -106,7 +119,7 @@ def report_dict(a: Analysis) -> dict[str, Any]:
     i_end = int(np.flatnonzero(window)[-1])
     if a.planar is not None:
         kinematics["planar"] = planar_section(a.planar, i_end, a.impact_speed_mps,
-                                              p.impact_angle_deg)
+                                              p.impact_angle_deg, a.test.sample_rate_hz)
     severity = severity_section(a)
     severity["en12767"] = en12767_section(a, i_end, kinematics, severity)
     unmeasured = [f"accel {ax}" for ax in "xyz" if ax not in p.accel_axes]

@@ -172,7 +172,8 @@ def corrected_kinematics(test: CrashTest, cfg: AnalysisConfig, contact_time_s: f
                               test.params.impact_angle_deg, contact)
         t_c = test.t_s - contact
         i_end = int(np.flatnonzero((t_c >= 0.0) & (t_c <= cfg.event_window_s))[-1])
-        out["planar"] = planar_section(pk, i_end, v0, test.params.impact_angle_deg)
+        out["planar"] = planar_section(pk, i_end, v0, test.params.impact_angle_deg,
+                                       test.sample_rate_hz)
     out["corrected_for"] = [e.name for e in sensor]
     return out
 

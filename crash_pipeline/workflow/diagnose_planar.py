@@ -28,7 +28,7 @@ from crash_pipeline.core.diagnosis.planar import (
     secondary_contact_s,
     simulate_planar,
 )
-from crash_pipeline.core.frames import integrate_planar
+from crash_pipeline.core.frames import OBLIQUE_ANGLE_DEG, integrate_planar
 from crash_pipeline.core.identification.planar_contact import fit_planar_contact
 from crash_pipeline.core.metrics import Comparison, compare
 from crash_pipeline.core.models.planar_contact import PlanarVehicle
@@ -37,7 +37,7 @@ from crash_pipeline.core.vehicle_geometry import estimate_vehicle_geometry
 from crash_pipeline.workflow.config import AnalysisConfig
 
 #: smallest impact angle (deg) treated as oblique
-PLANAR_ANGLE_DEG = 5.0
+PLANAR_ANGLE_DEG = OBLIQUE_ANGLE_DEG
 
 
 def planar_reason(test: CrashTest) -> str | None:

@@ -42,7 +42,12 @@ from crash_pipeline.core.frames.lever_arm import (
     lever_arm_correction,
     yaw_only,
 )
-from crash_pipeline.core.frames.planar import PlanarKinematics, integrate_planar
+from crash_pipeline.core.frames.planar import (
+    OBLIQUE_ANGLE_DEG,
+    PlanarKinematics,
+    integrate_planar,
+    loss_of_contact_index,
+)
 from crash_pipeline.core.frames.rotations import (
     GIMBAL_LOCK_COS,
     body_to_global_2d,
@@ -58,6 +63,7 @@ from crash_pipeline.core.frames.rotations import (
 
 __all__ = [
     "GIMBAL_LOCK_COS",
+    "OBLIQUE_ANGLE_DEG",
     "PlanarKinematics",
     "angular_acceleration_from_two_accels",
     "body_to_global_2d",
@@ -69,6 +75,7 @@ __all__ = [
     "integrate_planar",
     "lever_arm_acceleration",
     "lever_arm_correction",
+    "loss_of_contact_index",
     "rotate_2d_scalar",
     "rotation_matrix_2d",
     "rotation_matrix_rpy",

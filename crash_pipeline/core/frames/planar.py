@@ -8,11 +8,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.frames._arrays import read_only
 from crash_pipeline.core.frames.rotations import body_to_global_2d
 from crash_pipeline.core.kinematics import integrate_from, yaw_angle
 
-__all__ = ["PlanarKinematics", "integrate_planar"]
+__all__ = ["LOSS_OF_CONTACT_MPS2", "OBLIQUE_ANGLE_DEG", "PlanarKinematics",
+           "integrate_planar", "loss_of_contact_index"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,3 +103,30 @@ def integrate_planar(
         vy_body_mps=read_only(-s * vx + c * vy),
         contact_time_s=tc,
     )
+
+
+#: smallest impact angle (deg) of a test against a barrier face: global X runs along the face
+#: and Y is its normal (below it, a frontal test: X is the barrier normal)
+OBLIQUE_ANGLE_DEG = 5.0
+#: a CG acceleration across the barrier face above this (CFC 60) means the barrier still
+#: pushes the car (rolling resistance acts along the velocity, nearly parallel to the face)
+LOSS_OF_CONTACT_MPS2 = 0.5 * 9.80665
+
+
+def loss_of_contact_index(pk: PlanarKinematics, sample_rate_hz: float, *,
+                          threshold_mps2: float = LOSS_OF_CONTACT_MPS2,
+                          cfc: int = 60) -> int | None:
+    """The sample at which the car leaves the barrier face: the last one after contact where
+    the CG acceleration along the face normal (global Y) exceeds ``threshold_mps2`` (None:
+    none does). Meaningful for a barrier-face test (impact angle >= ``OBLIQUE_ANGLE_DEG``).
+
+    The exit speed and angle of a roadside-barrier test are taken where the vehicle loses
+    contact (EN 1317-2's exit conditions, MASH's exit angle). A contact can last well past a
+    fixed event window (a car that slides along the face), and after it a drag along the
+    velocity only slows the car. ``cfc``: the class the acceleration is filtered to first
+    (ISO 6487's total-vehicle class by default).
+    """
+    ay = cfc_filter(np.asarray(pk.ay_global_mps2), sample_rate_hz, cfc)
+    after = np.asarray(pk.t_s) >= pk.contact_time_s
+    hits = np.flatnonzero(after & (np.abs(ay) > threshold_mps2))
+    return int(hits[-1]) if hits.size else None
