@@ -101,6 +101,23 @@ def test_a_soft_onset_is_vehicle_physics_not_a_late_clock(diagnosed):
     assert onset == pytest.approx(ONSET_M, rel=0.3)
 
 
+@pytest.mark.parametrize("seed, onset_m", [(70, 0.015), (71, 0.0)])
+def test_a_late_clock_is_named_when_the_onset_it_imitates_drops_out(tmp_path, seed, onset_m):
+    """A clock 3 ms late, with a small soft onset of the crush or none. Alone, a soft onset
+    also explains such a record; fitted together with the clock it is not determined, or
+    adds less than the noise, so the clock goes first (docs/method.md, Select). The case
+    of a soft onset alone (above) selects the onset and no sensor."""
+    sc = scenarios.with_effect(_base(seed), "time_offset", offset_s=0.003)
+    sc = dataclasses.replace(sc, onset_m=onset_m)
+    bag = write_synthetic(sc, tmp_path / "late_clock")
+    truth_path(bag).unlink()
+    a = analyze_signals(read_test(bag))
+    d = diagnose_analysis(a, fit_kelvin(a, "output_error"))
+    assert d.result.selected[:1] == ("time_offset",)
+    assert d.result.final.params["time_offset"]["offset_s"] == pytest.approx(0.003, abs=1e-3)
+    assert d.after.rmse_accel_g < d.before.rmse_accel_g
+
+
 def test_fitted_effect_parameters_are_near_the_truth(diagnosed):
     p = diagnosed["accel_bias"][2].result.final.params["accel_bias"]
     assert p["bias_x_mps2"] == pytest.approx(0.3, abs=0.05)

@@ -59,6 +59,7 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
     """Plausibility: convergence, bounds, determinacy, effect size, effect physics."""
     data = p.data
     checks: list[str] = []
+    unresolved: list[str] = []
     ok = True
     if not fit.success:
         checks.append("least_squares stopped at its evaluation limit (not fully converged)")
@@ -94,10 +95,12 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
             ok = False
         if presence and not present:
             checks.append(f"{nm}: parameters at their neutral values: effect absent")
+            unresolved.append(nm)
             ok = False
         elif presence and not determined:
             checks.append(f"{nm}: no parameter determined (SE > distance from neutral): "
                           "not identifiable from this record")
+            unresolved.append(nm)
             ok = False
         for message, fatal in effect.physics_checks(vals, sc):
             checks.append(message)
@@ -112,6 +115,8 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
             size, fit.effect_rms_sigma if math.isfinite(fit.effect_rms_sigma) else size)
         if size < min_effect_sigma:
             checks.append(f"{nm}: contribution only {size:.1f} sigma (effective): too small")
+            if nm not in unresolved:
+                unresolved.append(nm)
             ok = False
         if effect.is_sensor_effect:
             before = rest_gain(p, noise, m_on, m_off, p.t_fit < -REST_MARGIN_S)
@@ -132,5 +137,6 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
         ok = False
     fit.plausible = ok
     fit.checks = checks
+    fit.unresolved = unresolved
 
 

@@ -76,6 +76,9 @@ class CandidateFit:
     wall_time_s: float = 0.0
     holdout: dict[str, float] = field(default_factory=dict)
     at_bound: list[str] = field(default_factory=list)
+    #: effects of the fit that it cannot say are there: every parameter at neutral, none
+    #: determined (SE above the distance from neutral), or a contribution below the noise
+    unresolved: list[str] = field(default_factory=list)
     #: effects already accepted (outside the contact) that the fit carries along; ``effects``
     #: are the candidate's own, judged against the fit of ``context`` alone
     context: tuple[str, ...] = ()

@@ -202,6 +202,9 @@ class PlanarFitProblem(ProblemBase):
     #: a forward step must remove half the excess: with a quarter, small lever arms and clock
     #: offsets joined on clean tests to take up what the two-corner car cannot be
     min_share = 0.5
+    #: each sample crossing of the contact instant is a step in the objective
+    #: (docs/decisions.md): a clock fitted on it is not weighed against its look-alike
+    contact_instant_continuous = False
 
     def __init__(self, data: PlanarDiagnosisData, domain_end_s: float, pre_s: float,
                  fit_rate_hz: float) -> None:

@@ -60,6 +60,10 @@ class FitProblem(ProblemBase):
     max_nfev = 1000
     #: share of the excess chi^2 a forward step must remove
     min_share = 0.25
+    #: the response is continuous in the contact instant (a contact between two samples is
+    #: smeared over that interval), so a fitted clock offset can be weighed against its
+    #: look-alike (select._preferred)
+    contact_instant_continuous = True
 
     def __init__(self, data: DiagnosisData, domain_end_s: float, pre_s: float,
                  fit_rate_hz: float) -> None:

@@ -26,18 +26,26 @@ from crash_pipeline.errors import CrashInputError
 
 
 def _preferred(fits: list[CandidateFit], ic_threshold: float,
-               added: Callable[[CandidateFit], str]) -> CandidateFit | None:
+               added: Callable[[CandidateFit], str],
+               joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
+               ) -> CandidateFit | None:
     """The best significant fit of ``fits`` (plausible ones, best first), except that vehicle
     physics goes before a sensor effect that is better by less than the IC threshold. When
     that vehicle physics is not significant itself, nothing is: the record cannot tell the
     two apart. A soft crush onset and a late clock look alike on one pulse; blaming the
-    sensor needs significant evidence (docs/method.md, Select)."""
+    sensor needs significant evidence (docs/method.md, Select): the sensor effect goes first
+    only when, fitted together with its look-alike (``joint``), it stays determined and the
+    look-alike does not."""
     top = next((f for f in fits if f.delta_ic > ic_threshold), None)
     if top is None or not fx.effect(added(top)).is_sensor_effect:
         return top
     alikes = fx.effect(added(top)).look_alikes(top.params[added(top)])
     alike = next((f for f in fits if added(f) in alikes and f.delta_ic > ic_threshold), None)
     if alike is not None:
+        if joint is not None and top.delta_ic > alike.delta_ic:
+            both = joint(top, alike)
+            if added(alike) in both.unresolved and added(top) not in both.unresolved:
+                return top
         return alike
     physical = next((f for f in fits if not fx.effect(added(f)).is_sensor_effect), None)
     if physical is not None and physical.delta_ic >= top.delta_ic - ic_threshold:
@@ -45,10 +53,12 @@ def _preferred(fits: list[CandidateFit], ic_threshold: float,
     return top
 
 
-def _first_choice(singles: list[CandidateFit], ic_threshold: float) -> CandidateFit | None:
+def _first_choice(singles: list[CandidateFit], ic_threshold: float,
+                  joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
+                  ) -> CandidateFit | None:
     """The first effect of the selection: the preferred significant plausible single."""
     return _preferred([f for f in singles if f.plausible], ic_threshold,
-                      lambda f: f.effects[0])
+                      lambda f: f.effects[0], joint)
 
 
 def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_per_m: float,
@@ -56,7 +66,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
              min_effect_sigma: float = 3.0, z_locate: float = 4.0, domain_end_s: float = 0.4,
              pre_s: float = 0.2, fit_rate_hz: float = 2000.0, max_effects: int = 3,
              holdout: bool = True, min_yaw_rate_radps: float = 0.02, max_joint: int = 3,
-             min_share: float | None = None) -> DiagnosisResult:
+             max_masked: int = 3, min_share: float | None = None) -> DiagnosisResult:
     """Locate, attribute, select and explain (docs/method.md) for one recording.
 
     ``data``: a :class:`DiagnosisData` (1D Kelvin baseline) or a
@@ -132,7 +142,24 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     fits_by_set: dict[frozenset, CandidateFit] = {frozenset(): ref}
     for f in singles:
         fits_by_set[frozenset(f.effects)] = f
-    first = _first_choice(singles, ic_threshold)
+    def joint(a: CandidateFit, b: CandidateFit) -> CandidateFit:
+        names = a.effects + b.effects
+        if (got := fits_by_set.get(frozenset(names))) is not None:
+            return got
+        start = {s: v for e in context for s, v in ref.params[e].items()}
+        for f in (a, b):
+            start.update(f.params[f.effects[0]])
+        j = fit_candidate(p, noise, names, a.k_n_per_m, a.c_ns_per_m, starts=[start],
+                          max_nfev=40, context=context)
+        information_criterion(j, ref, noise)
+        check(p, noise, j, ref, min_effect_sigma)
+        j.rms_accel_g = event_rms_g(p, p.model60(j.k_n_per_m, j.c_ns_per_m, j.params))
+        combos.append(j)
+        fits_by_set[frozenset(names)] = j
+        return j
+
+    first = _first_choice(singles, ic_threshold,
+                          joint if p.contact_instant_continuous else None)
     if first is not None:
         selected = [first.effects[0]]
         current = first
@@ -145,20 +172,27 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
                 # a sensor effect is tried only next to the best vehicle physics left
                 runners += [f for f in eligible[max_joint:]
                             if not fx.effect(f.effects[0]).is_sensor_effect][:1]
+            # vehicle physics that the selection masks: a soft onset hides the sharp start a
+            # rate damping gives, so alone it may explain nothing and together clearly more
+            runners += [f for f in singles if f.effects[0] not in selected and f not in eligible
+                        and not fx.effect(f.effects[0]).is_sensor_effect][:max_masked]
             for f in runners:
                 nm = f.effects[0]
                 names = tuple(selected) + (nm,)
-                start = {s: v for e in context for s, v in ref.params[e].items()}
-                for e in names:
-                    start.update(fits_by_set[frozenset((e,))].params.get(e, {}))
-                j = fit_candidate(p, noise, names, current.k_n_per_m, current.c_ns_per_m,
-                                  starts=[start], max_nfev=40, context=context)
-                information_criterion(j, ref, noise)
-                check(p, noise, j, ref, min_effect_sigma)
-                j.rms_accel_g = event_rms_g(p, p.model60(j.k_n_per_m, j.c_ns_per_m,
-                                                          j.params))
-                combos.append(j)
-                fits_by_set[frozenset(names)] = j
+                j = fits_by_set.get(frozenset(names))  # the first choice's look-alike pair
+                if j is None:
+                    start = {s: v for e in context for s, v in ref.params[e].items()}
+                    for e in names:
+                        start.update(fits_by_set[frozenset((e,))].params.get(e, {}))
+                    j = fit_candidate(p, noise, names, current.k_n_per_m,
+                                      current.c_ns_per_m, starts=[start], max_nfev=40,
+                                      context=context)
+                    information_criterion(j, ref, noise)
+                    check(p, noise, j, ref, min_effect_sigma)
+                    j.rms_accel_g = event_rms_g(p, p.model60(j.k_n_per_m, j.c_ns_per_m,
+                                                              j.params))
+                    combos.append(j)
+                    fits_by_set[frozenset(names)] = j
                 gain = j.delta_ic - current.delta_ic
                 # it must explain a real share of what the selection leaves above the noise
                 excess = current.chi2_eff - noise.n_eff
@@ -166,7 +200,11 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
                 needed = all(j.delta_ic - fits_by_set.get(frozenset(set(names) - {e}), ref)
                              .delta_ic > ic_threshold for e in names
                              if frozenset(set(names) - {e}) in fits_by_set)
-                if j.plausible and gain > ic_threshold and needed and share >= min_share:
+                # and it must not fit the event worse than the selection it extends (a gain
+                # in the rest phases cannot pay for a worse crash)
+                closer = j.rms_accel_g <= current.rms_accel_g
+                if (j.plausible and gain > ic_threshold and needed and share >= min_share
+                        and closer):
                     passing.append(j)
             # the same rule as for the first: vehicle physics before an equally good sensor
             best_add = _preferred(sorted(passing, key=lambda f: -f.delta_ic), ic_threshold,
