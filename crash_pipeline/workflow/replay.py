@@ -424,12 +424,6 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                 # delay their shutdown
                 run.children.wait_all(30.0)
                 node.destroy_node()
-        except BaseException:
-            # an interrupt or a failure: the node processes go first. This participant is
-            # destroyed after them, never while they are being torn down (Fast DDS can block
-            # then, docs/decisions.md "Start the nodes early, then wait for them to exit")
-            run.children.stop()
-            raise
         finally:
             if container is not None:
                 container.destroy()
