@@ -118,6 +118,20 @@ def test_a_late_clock_is_named_when_the_onset_it_imitates_drops_out(tmp_path, se
     assert d.after.rmse_accel_g < d.before.rmse_accel_g
 
 
+def test_a_negative_bias_is_not_also_reported_as_a_drag(tmp_path):
+    """A bias of -0.25 m/s^2 reads as a deceleration before contact, like a drag there. The
+    drag is decided first; on top of it the bias is left undetermined by the trade-off, so
+    it is also judged without the drag: the bias alone, no drag (the truth has none)."""
+    sc = scenarios.with_effect(_base(80), "accel_bias", sensor1_mps2=[-0.25, 0.0, 0.0],
+                               sensor2_mps2=[-0.25, 0.0, 0.0])
+    bag = write_synthetic(sc, tmp_path / "negative_bias")
+    truth_path(bag).unlink()
+    a = analyze_signals(read_test(bag))
+    d = diagnose_analysis(a, fit_kelvin(a, "output_error"))
+    assert d.result.selected == ("accel_bias",)
+    assert d.result.final.params["accel_bias"]["bias_x_mps2"] == pytest.approx(-0.25, abs=0.03)
+
+
 def test_fitted_effect_parameters_are_near_the_truth(diagnosed):
     p = diagnosed["accel_bias"][2].result.final.params["accel_bias"]
     assert p["bias_x_mps2"] == pytest.approx(0.3, abs=0.05)

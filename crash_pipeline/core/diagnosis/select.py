@@ -133,8 +133,18 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     env = next((f for f in outside if f.plausible and f.delta_ic > ic_threshold), None)
     if env is not None:
         ref, context = env, env.effects
-    singles = ranked([single(nm, ref, context) for nm in cands
-                      if fx.effect(nm).kind != ENVIRONMENT])
+    def judged(nm: str) -> CandidateFit:
+        f = single(nm, ref, context)
+        if env is not None and fx.effect(nm).shows_at_rest:
+            # a sensor offset and a drag before contact read alike in the rest before it: on
+            # top of the drag, an offset that explains far more than the drag can be left
+            # undetermined only because the two trade off there. It is judged without it too.
+            alone = single(nm, base, ())
+            if alone.plausible and alone.delta_ic > f.delta_ic + env.delta_ic:
+                return alone
+        return f
+
+    singles = ranked([judged(nm) for nm in cands if fx.effect(nm).kind != ENVIRONMENT])
 
     selected: list[str] = []
     current = ref
@@ -161,6 +171,8 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     first = _first_choice(singles, ic_threshold,
                           joint if p.contact_instant_continuous else None)
     if first is not None:
+        if first.context != context:   # judged without the drag: the rest goes without it
+            ref, context = base, ()
         selected = [first.effects[0]]
         current = first
         while len(selected) < max_effects:
