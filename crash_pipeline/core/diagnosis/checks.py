@@ -19,6 +19,20 @@ def switched_off(fit: CandidateFit, name: str) -> dict[str, dict[str, float]]:
     return {n: dict(v) for n, v in fit.params.items() if n != name}
 
 
+def with_and_without(p: FitProblem, fit: CandidateFit, name: str
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """``fit``'s filtered model, and the same with effect ``name`` switched off."""
+    return (p.model60(fit.k_n_per_m, fit.c_ns_per_m, fit.params),
+            p.model60(fit.k_n_per_m, fit.c_ns_per_m, switched_off(fit, name)))
+
+
+def contribution_sigma(p: FitProblem, noise: Noise, m_on: np.ndarray, m_off: np.ndarray
+                       ) -> float:
+    """What separates ``m_on`` from ``m_off``, in effective noise units over the objective."""
+    d = ((m_on - m_off) / noise.sigma_mps2)[p.idx]
+    return float(np.sqrt(np.sum(d * d) / noise.corr_samples))
+
+
 #: effective chi^2 (3 sigma of one) that a sensor effect must gain where the car is free of
 #: the barrier, and may not lose in the rest before contact
 REST_EVIDENCE = 9.0
@@ -106,11 +120,8 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
             checks.append(message)
             ok = ok and not fatal
         # the effect's own contribution, in noise units
-        off = switched_off(fit, nm)
-        m_on = p.model60(fit.k_n_per_m, fit.c_ns_per_m, fit.params)
-        m_off = p.model60(fit.k_n_per_m, fit.c_ns_per_m, off)
-        d = ((m_on - m_off) / noise.sigma_mps2)[p.idx]
-        size = float(np.sqrt(np.sum(d * d) / noise.corr_samples))
+        m_on, m_off = with_and_without(p, fit, nm)
+        size = contribution_sigma(p, noise, m_on, m_off)
         fit.effect_rms_sigma = size if len(fit.effects) == 1 else min(
             size, fit.effect_rms_sigma if math.isfinite(fit.effect_rms_sigma) else size)
         if size < min_effect_sigma:

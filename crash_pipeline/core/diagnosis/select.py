@@ -9,7 +9,7 @@ import numpy as np
 
 from crash_pipeline.core import effects as fx
 from crash_pipeline.core.cfc import cfc_filter
-from crash_pipeline.core.diagnosis.checks import check
+from crash_pipeline.core.diagnosis.checks import check, contribution_sigma, with_and_without
 from crash_pipeline.core.diagnosis.data import CandidateFit, DiagnosisData, DiagnosisResult
 from crash_pipeline.core.diagnosis.fitting import (
     event_rms_g,
@@ -135,10 +135,12 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
         ref, context = env, env.effects
     def judged(nm: str) -> CandidateFit:
         f = single(nm, ref, context)
-        if env is not None and fx.effect(nm).shows_at_rest:
-            # a sensor offset and a drag before contact read alike in the rest before it: on
-            # top of the drag, an offset that explains far more than the drag can be left
-            # undetermined only because the two trade off there. It is judged without it too.
+        if env is not None and fx.effect(nm).shows_at_rest and all(
+                contribution_sigma(p, noise, *with_and_without(p, f, e)) < min_effect_sigma
+                for e in context):
+            # a sensor offset and a drag before contact read alike in the rest before it:
+            # when, on top of the drag, the offset takes the drag's place (the drag adds less
+            # than the noise there), the offset is judged without the drag too
             alone = single(nm, base, ())
             if alone.plausible and alone.delta_ic > f.delta_ic + env.delta_ic:
                 return alone
