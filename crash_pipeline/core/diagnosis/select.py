@@ -133,6 +133,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     env = next((f for f in outside if f.plausible and f.delta_ic > ic_threshold), None)
     if env is not None:
         ref, context = env, env.effects
+
     def judged(nm: str) -> CandidateFit:
         f = single(nm, ref, context)
         if env is not None and fx.effect(nm).shows_at_rest and all(
@@ -154,21 +155,26 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     fits_by_set: dict[frozenset, CandidateFit] = {frozenset(): ref}
     for f in singles:
         fits_by_set[frozenset(f.effects)] = f
-    def joint(a: CandidateFit, b: CandidateFit) -> CandidateFit:
-        names = a.effects + b.effects
+
+    def combination(names: tuple[str, ...], start_from: CandidateFit) -> CandidateFit:
+        """The joint fit of ``names`` (once per set), from the singles' parameters and the
+        element of ``start_from``."""
         if (got := fits_by_set.get(frozenset(names))) is not None:
             return got
         start = {s: v for e in context for s, v in ref.params[e].items()}
-        for f in (a, b):
-            start.update(f.params[f.effects[0]])
-        j = fit_candidate(p, noise, names, a.k_n_per_m, a.c_ns_per_m, starts=[start],
-                          max_nfev=40, context=context)
+        for e in names:
+            start.update(fits_by_set[frozenset((e,))].params.get(e, {}))
+        j = fit_candidate(p, noise, names, start_from.k_n_per_m, start_from.c_ns_per_m,
+                          starts=[start], max_nfev=40, context=context)
         information_criterion(j, ref, noise)
         check(p, noise, j, ref, min_effect_sigma)
         j.rms_accel_g = event_rms_g(p, p.model60(j.k_n_per_m, j.c_ns_per_m, j.params))
         combos.append(j)
         fits_by_set[frozenset(names)] = j
         return j
+
+    def joint(a: CandidateFit, b: CandidateFit) -> CandidateFit:
+        return combination(a.effects + b.effects, a)
 
     first = _first_choice(singles, ic_threshold,
                           joint if p.contact_instant_continuous else None)
@@ -193,20 +199,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
             for f in runners:
                 nm = f.effects[0]
                 names = tuple(selected) + (nm,)
-                j = fits_by_set.get(frozenset(names))  # the first choice's look-alike pair
-                if j is None:
-                    start = {s: v for e in context for s, v in ref.params[e].items()}
-                    for e in names:
-                        start.update(fits_by_set[frozenset((e,))].params.get(e, {}))
-                    j = fit_candidate(p, noise, names, current.k_n_per_m,
-                                      current.c_ns_per_m, starts=[start], max_nfev=40,
-                                      context=context)
-                    information_criterion(j, ref, noise)
-                    check(p, noise, j, ref, min_effect_sigma)
-                    j.rms_accel_g = event_rms_g(p, p.model60(j.k_n_per_m, j.c_ns_per_m,
-                                                              j.params))
-                    combos.append(j)
-                    fits_by_set[frozenset(names)] = j
+                j = combination(names, current)
                 gain = j.delta_ic - current.delta_ic
                 # it must explain a real share of what the selection leaves above the noise
                 excess = current.chi2_eff - noise.n_eff
