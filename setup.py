@@ -68,7 +68,7 @@ setup(
     "replay over ROS 2.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [f"crash-pipeline = {PACKAGE}.cli:main"]
+        "console_scripts": [f"crash-pipeline = {PACKAGE}.cli:console_main"]
         + [f"{name} = {target}" for name, target in NODES.items()],
     },
 )

@@ -249,7 +249,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``crash-pipeline``."""
     args = build_parser().parse_args(argv)
     warnings.showwarning = _one_line_warning
-    signal.signal(signal.SIGTERM, _terminate)  # SIGTERM stops a run like Ctrl-C: cleanly
+    if signal.getsignal(signal.SIGTERM) is not _interrupted:
+        signal.signal(signal.SIGTERM, _terminate)  # SIGTERM stops a run like Ctrl-C: cleanly
     try:
         return int(args.func(args) or 0)
     except CrashInputError as err:
@@ -260,8 +261,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+#: how long an interrupted command may take to clean up before it ends, children and all
+INTERRUPT_CLEANUP_S = 4.0
+
+
+def _interrupted(*_) -> None:
+    # Ctrl-C or SIGTERM: clean up (stop the nodes, remove the staging folder) as usual, but a
+    # DDS teardown that blocks (docs/decisions.md, "A node's end") must not hold the command:
+    # after INTERRUPT_CLEANUP_S the watchdog kills the node processes and exits with 130.
+    from crash_pipeline.nodes import watchdog
+
+    watchdog.arm(INTERRUPT_CLEANUP_S, 130, f"{PROG}: interrupted (clean-up cut short)\n")
+    raise KeyboardInterrupt
+
+
+def console_main() -> int:
+    """The ``crash-pipeline`` executable: :func:`main` with interrupts bounded in time."""
+    signal.signal(signal.SIGINT, _interrupted)
+    signal.signal(signal.SIGTERM, _interrupted)
+    return main()
+
+
 def replay_main() -> int:
     """``ros2 run crash_pipeline replay BAG ...`` (INTERFACE.md)."""
+    signal.signal(signal.SIGINT, _interrupted)
+    signal.signal(signal.SIGTERM, _interrupted)
     return main(["replay", *sys.argv[1:]])
 
 

@@ -17,9 +17,10 @@ import sys
 import threading
 from functools import cache
 
-__all__ = ["arm", "disarm", "native"]
+__all__ = ["add_group", "arm", "disarm", "native", "remove_group"]
 
 _timer: threading.Timer | None = None
+_groups: set[int] = set()
 
 
 @cache
@@ -32,6 +33,10 @@ def _load() -> ctypes.CDLL | None:
     lib.watchdog_arm.restype = ctypes.c_int
     lib.watchdog_disarm.argtypes = []
     lib.watchdog_disarm.restype = None
+    lib.watchdog_add_group.argtypes = [ctypes.c_int]
+    lib.watchdog_add_group.restype = ctypes.c_int
+    lib.watchdog_remove_group.argtypes = [ctypes.c_int]
+    lib.watchdog_remove_group.restype = None
     return lib
 
 
@@ -41,8 +46,9 @@ def native() -> bool:
 
 
 def arm(seconds: float, status: int, line: str = "") -> None:
-    """After ``seconds``, write ``line`` to stderr and end the process with ``status``
-    (``os._exit``: no clean-up runs), unless ``disarm`` is called first. Re-arming replaces."""
+    """After ``seconds``, SIGKILL the registered process groups (``add_group``), write
+    ``line`` to stderr and end the process with ``status`` (``os._exit``: no clean-up runs),
+    unless ``disarm`` is called first. Re-arming replaces."""
     global _timer
     disarm()
     sys.stdout.flush()
@@ -52,6 +58,11 @@ def arm(seconds: float, status: int, line: str = "") -> None:
         return
 
     def fire() -> None:
+        for g in list(_groups):
+            try:
+                os.killpg(g, 9)
+            except OSError:
+                pass
         if line:
             os.write(2, line.encode())
         os._exit(status)
@@ -70,3 +81,19 @@ def disarm() -> None:
     if _timer is not None:
         _timer.cancel()
         _timer = None
+
+
+def add_group(pgid: int) -> None:
+    """When a watchdog fires, first SIGKILL process group ``pgid`` (a child it started)."""
+    _groups.add(int(pgid))
+    lib = _load()
+    if lib is not None:
+        lib.watchdog_add_group(int(pgid))
+
+
+def remove_group(pgid: int) -> None:
+    """Forget ``pgid`` (the child is gone)."""
+    _groups.discard(int(pgid))
+    lib = _load()
+    if lib is not None:
+        lib.watchdog_remove_group(int(pgid))

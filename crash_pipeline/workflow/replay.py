@@ -38,6 +38,7 @@ import yaml
 
 from crash_pipeline.io.bag_reader import default_params_path, iter_record, read_test
 from crash_pipeline.io.model_params import KelvinParams, read_kelvin_params, write_kelvin_params
+from crash_pipeline.nodes import watchdog
 from crash_pipeline.nodes.common import WAIT_ENV
 from crash_pipeline.nodes.container import Container
 from crash_pipeline.nodes.isolation import isolated_env, pick_domain_id
@@ -158,6 +159,9 @@ class Children:
             [sys.executable, "-m", module, "--ros-args", "-r", f"__ns:={ns}", "-r",
              f"__node:={name}", "--params-file", str(params_file)],
             env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        # an interrupted command that cannot finish its clean-up in time ends its children
+        # with it (cli.console_main)
+        watchdog.add_group(self.procs[name].pid)
 
     def failed(self) -> tuple[str, int] | None:
         for name, p in self.procs.items():
@@ -216,6 +220,7 @@ class Children:
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
+            watchdog.remove_group(p.pid)
         for log in self.logs.values():
             log.close()
 

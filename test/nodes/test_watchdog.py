@@ -47,3 +47,27 @@ def test_disarmed_or_rearmed_watchdog_does_not_fire():
     # re-armed: only the last one counts
     proc, _ = _run("watchdog.arm(0.3, 7, 'first'); watchdog.arm(0.6, 5, 'second')", sleep=20)
     assert proc.returncode == 5 and proc.stderr == "second"
+
+
+@pytest.mark.skipif(not watchdog.native(), reason="the compiled watchdog is not built")
+def test_watchdog_takes_the_registered_children_with_it():
+    """An interrupted replay whose clean-up blocks ends its node processes too."""
+    script = """
+import ctypes, subprocess, sys
+from crash_pipeline.nodes import watchdog
+child = subprocess.Popen(["sleep", "60"], start_new_session=True)
+print(child.pid, flush=True)
+watchdog.add_group(child.pid)
+watchdog.arm(0.3, 130, "interrupted\\n")
+ctypes.PyDLL(None).sleep(20)
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 130 and proc.stderr == "interrupted\n"
+    child = int(proc.stdout.split()[0])
+    time.sleep(0.2)
+    try:
+        state = open(f"/proc/{child}/stat").read().split()[2]
+    except OSError:
+        state = "gone"
+    assert state in ("gone", "Z")

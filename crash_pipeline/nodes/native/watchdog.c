@@ -8,6 +8,7 @@
 #include <Python.h>
 
 #include <pthread.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <stdatomic.h>
 #include <string.h>
@@ -15,6 +16,10 @@
 #include <unistd.h>
 
 static atomic_long generation = 0;
+
+/* process groups to SIGKILL before exiting (the node processes a replay started) */
+#define MAX_GROUPS 64
+static atomic_int groups[MAX_GROUPS];
 
 struct job {
     long generation;
@@ -32,6 +37,11 @@ static void *wait_then_exit(void *arg)
     }
     if (atomic_load(&generation) == job->generation) {
         size_t n = strlen(job->line);
+        for (int i = 0; i < MAX_GROUPS; i++) {
+            int g = atomic_load(&groups[i]);
+            if (g > 0)
+                kill(-g, SIGKILL);
+        }
         if (n > 0 && write(2, job->line, n) < 0) {
         }
         _exit(job->status);
@@ -66,6 +76,26 @@ int watchdog_arm(double seconds, int status, const char *line)
 
 /* Disarm every armed watchdog (their threads wake and return). */
 void watchdog_disarm(void) { atomic_fetch_add(&generation, 1); }
+
+/* Also SIGKILL process group `pgid` when a watchdog fires (0 if registered, -1: full). */
+int watchdog_add_group(int pgid)
+{
+    for (int i = 0; i < MAX_GROUPS; i++) {
+        int expected = 0;
+        if (atomic_compare_exchange_strong(&groups[i], &expected, pgid))
+            return 0;
+    }
+    return -1;
+}
+
+/* Forget process group `pgid`. */
+void watchdog_remove_group(int pgid)
+{
+    for (int i = 0; i < MAX_GROUPS; i++) {
+        int expected = pgid;
+        atomic_compare_exchange_strong(&groups[i], &expected, 0);
+    }
+}
 
 /* an importable (empty) module, so that the build and `find_spec` treat it as any other */
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_watchdog",
