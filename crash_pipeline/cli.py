@@ -275,17 +275,22 @@ def _interrupted(*_) -> None:
     raise KeyboardInterrupt
 
 
-def console_main() -> int:
-    """The ``crash-pipeline`` executable: :func:`main` with interrupts bounded in time."""
+def _bound_interrupts() -> None:
+    """In an executable (never in a caller's process): interrupts end within
+    INTERRUPT_CLEANUP_S."""
     signal.signal(signal.SIGINT, _interrupted)
     signal.signal(signal.SIGTERM, _interrupted)
+
+
+def console_main() -> int:
+    """The ``crash-pipeline`` executable: :func:`main` with interrupts bounded in time."""
+    _bound_interrupts()
     return main()
 
 
 def replay_main() -> int:
     """``ros2 run crash_pipeline replay BAG ...`` (INTERFACE.md)."""
-    signal.signal(signal.SIGINT, _interrupted)
-    signal.signal(signal.SIGTERM, _interrupted)
+    _bound_interrupts()
     return main(["replay", *sys.argv[1:]])
 
 

@@ -470,7 +470,8 @@ def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> 
         # Fast DDS, with the interpreter lock held, when peers vanish at the same time; a C
         # watchdog then ends the process with the node's status: nothing of value is lost now.
         # It stays armed through interpreter finalization, which can block the same way.
-        # where it blocked goes to the node's log first (the cause to report upstream)
+        # Before it fires, faulthandler writes where it blocked to the node's log (the cause
+        # to report upstream).
         faulthandler.dump_traceback_later(0.8 * TEARDOWN_TIMEOUT_S)
         last = _fatal_line(name, fatal) if fatal is not None else ""
         watchdog.arm(TEARDOWN_TIMEOUT_S, rc, last + f"{name}: warning: DDS teardown took over "

@@ -12,6 +12,7 @@ from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.frames._arrays import read_only
 from crash_pipeline.core.frames.rotations import body_to_global_2d
 from crash_pipeline.core.kinematics import integrate_from, yaw_angle
+from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 
 __all__ = ["LOSS_OF_CONTACT_MPS2", "OBLIQUE_ANGLE_DEG", "PlanarKinematics",
            "integrate_planar", "loss_of_contact_index"]
@@ -110,7 +111,7 @@ def integrate_planar(
 OBLIQUE_ANGLE_DEG = 5.0
 #: a CG acceleration across the barrier face above this (CFC 60) means the barrier still
 #: pushes the car (rolling resistance acts along the velocity, nearly parallel to the face)
-LOSS_OF_CONTACT_MPS2 = 0.5 * 9.80665
+LOSS_OF_CONTACT_MPS2 = 0.5 * G
 
 
 def loss_of_contact_index(pk: PlanarKinematics, sample_rate_hz: float, *,
