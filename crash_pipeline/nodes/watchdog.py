@@ -1,4 +1,6 @@
-"""A watchdog over a node process's teardown that needs no interpreter lock.
+"""A watchdog that needs no interpreter lock: over a node process's DDS teardown, and over the
+clean-up of an interrupted ``crash-pipeline`` (which registers its node processes' groups with
+``add_group``, so that they end with it).
 
 When a node's work is done, destroying its DDS entities can block inside Fast DDS; when that
 happens with the interpreter lock held, or during interpreter finalization, no Python thread
@@ -13,6 +15,7 @@ from __future__ import annotations
 import ctypes
 import importlib.util
 import os
+import signal
 import sys
 import threading
 from functools import cache
@@ -60,7 +63,7 @@ def arm(seconds: float, status: int, line: str = "") -> None:
     def fire() -> None:
         for g in list(_groups):
             try:
-                os.killpg(g, 9)
+                os.killpg(g, signal.SIGKILL)
             except OSError:
                 pass
         if line:
