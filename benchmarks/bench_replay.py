@@ -1,54 +1,96 @@
 """The node pipeline's speed on the sample pole test (SYNTHETIC).
 
-Per batch size and mode (one process per node, the default, and ``--composed``: the nodes on
-one executor in the replay's process), the median of ``--runs`` replays (default 1; the modes'
-runs alternate, so that a change of the machine's load hits both) of: the wall time over the
-record's duration (goal <= 1.0), and report.json's ``pipeline.timings``: start-up (command to
-first batch), streaming (first batch published to the last one recorded, as samples per second
-per channel; goal >= 500 k), the final summary (last batch recorded to summary received),
-shutdown (summary to every node gone) and the total. Zero loss is checked by the recording's
-sample count. ``--rate 1`` adds the batch latency (p50 / p99) and the late batches;
-``--analyze`` also times the offline ``analyze`` for the replay/analyze ratio; the composed
-wall time over the default's ends each batch size. ``--composed-executor multi`` spins the
-composed nodes with a ``MultiThreadedExecutor`` (default: single-threaded); ``--window N`` sets
-the flow control's batches in flight (default 8: on the pole sample 2 and 32 streamed slower,
-32 because the diagnosis of the record then starts with the first batches). Figures are measured
-in this run (a loaded machine shifts them all: compare ratios of one run); nothing is asserted.
+Every replay runs in a fresh process, as ``crash-pipeline replay`` does (interpreter start,
+imports, the run, exit): its wall time is what a user waits for. Per batch size and mode (one
+process per node, the default, and ``--composed``: the nodes on one executor in the replay's
+process), the median of ``--runs`` replays (default 1; modes and trees alternate, so that a
+change of the machine's load hits all) of: the wall time over the record's duration (goal
+<= 1.0), and report.json's ``pipeline.timings``: start-up (command to first batch), streaming
+(first batch published to the last one recorded, as samples per second per channel; goal
+>= 500 k), the final summary (last batch recorded to summary received), shutdown (summary to
+every node gone) and the total. Zero loss is checked by the recording's sample count.
+``--rate 1`` adds the batch latency (p50 / p99) and the late batches; ``--analyze`` also times
+a fresh ``analyze --no-plots`` (goal <= 2 s). ``--tree DIR`` (repeatable) times the same in
+another checkout of the package (its C extensions built in place: ``python setup.py build_ext
+--inplace``) for a before/after ratio in one run. ``--composed-executor multi`` spins the
+composed nodes with a ``MultiThreadedExecutor``; ``--window N`` sets the flow control's
+batches in flight (default 8). Figures are measured in this run (a loaded machine shifts them
+all: compare ratios of one run); nothing is asserted.
 
     python benchmarks/bench_replay.py [--runs 3] [--batch 500 2000 5000] [--rate 1] [--analyze]
-        [--mode multi_process composed] [--composed-executor single|multi] [--window 8]
+        [--mode multi_process composed] [--tree ../old] [--composed-executor single|multi]
+        [--window 8]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from crash_pipeline.nodes.container import DEFAULT_EXECUTOR, EXECUTORS
-from crash_pipeline.workflow.replay import COMPOSED, MULTI_PROCESS
-
 ROOT = Path(__file__).resolve().parents[1]
 POLE = ROOT / "bags" / "pole_35kmh"
+MULTI_PROCESS, COMPOSED = "multi_process", "composed"
 
 COLUMNS = ("wall_s", "wall/record", "startup_s", "streaming_s", "samples_per_s_per_channel",
            "summary_s", "shutdown_s", "total_s")
 PACED = ("batch_latency_ms_p50", "batch_latency_ms_p99", "late_batches")
 
+#: one replay in this (fresh) process; prints its timings and the recorded sample count
+REPLAY = """
+import json, sys
+from crash_pipeline.nodes import container
+from crash_pipeline.workflow.replay import run_replay
+from crash_pipeline.io.results_mcap import read_results
+a = json.loads(sys.argv[1])
+container.DEFAULT_EXECUTOR = a.pop("executor")
+out = a.pop("out")
+_, report = run_replay(a.pop("bag"), out=out, plots=False, progress=False, **a)
+got = read_results(out)["/crash_pipeline/kinematics"]
+print(json.dumps(dict(report["pipeline"]["timings"], recorded=sum(len(m.t_s) for m in got))))
+"""
+ANALYZE = """
+import sys
+from crash_pipeline.workflow.analyze import analyze_bag
+analyze_bag(sys.argv[1], out=sys.argv[2], plots=False)
+"""
+
+
+def _fresh(code: str, args: list[str], tree: Path | None) -> tuple[float, str]:
+    """Run ``code`` in a fresh interpreter (``tree``: with that checkout first on the path);
+    returns its wall time and its last output line."""
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(tree), env.get("PYTHONPATH", "")]).rstrip(
+            os.pathsep)
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True,
+                          text=True, timeout=600)
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        sys.exit(f"bench_replay: a run failed ({tree or 'this tree'}):\n{done.stderr[-2000:]}")
+    lines = done.stdout.strip().splitlines()
+    return wall, lines[-1] if lines else ""
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1,
-                    help="replays per batch size and mode (median)")
+                    help="replays per batch size, mode and tree (median)")
     ap.add_argument("--batch", type=int, nargs="+", default=[2000], help="batch sizes")
     ap.add_argument("--rate", type=float, default=0.0, help="0: as fast as possible; 1: real time")
     ap.add_argument("--analyze", action="store_true", help="also time analyze (no plots)")
     ap.add_argument("--mode", nargs="+", choices=(MULTI_PROCESS, COMPOSED),
                     default=[MULTI_PROCESS, COMPOSED], help="pipeline modes to time")
-    ap.add_argument("--composed-executor", choices=tuple(EXECUTORS), default=DEFAULT_EXECUTOR,
+    ap.add_argument("--tree", type=Path, action="append", default=[],
+                    help="another checkout to time the same way (before/after)")
+    ap.add_argument("--composed-executor", choices=("single", "multi"), default="single",
                     help="executor of the composed nodes")
     ap.add_argument("--window", type=int, default=None,
                     help="flow control: batches in flight ahead of the recorder (default: "
@@ -56,57 +98,59 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from crash_pipeline import read_test
-    from crash_pipeline.io.results_mcap import read_results
-    from crash_pipeline.nodes import container
-    from crash_pipeline.workflow.replay import run_replay
-
-    container.DEFAULT_EXECUTOR = args.composed_executor
-    window = {} if args.window is None else {"window": args.window}
 
     test = read_test(POLE)
     n_ch = len(test.accel_axes) * 2 + len(test.gyro_axes)
+    trees: list[Path | None] = [None, *args.tree]
+    label = {tree: "this" if tree is None else tree.name for tree in trees}
     print(f"record: {test.duration_s:.3f} s, {test.n_samples} samples x {n_ch} channels; "
-          f"median of {args.runs} run(s), rate {args.rate:g}; composed executor: "
-          f"{args.composed_executor}")
+          f"median of {args.runs} run(s), each in a fresh process; rate {args.rate:g}; "
+          f"composed executor: {args.composed_executor}")
     with tempfile.TemporaryDirectory() as tmp:
-        t_analyze = None
         if args.analyze:
-            from crash_pipeline.workflow.analyze import analyze_bag
-
-            t0 = time.perf_counter()
-            analyze_bag(POLE, out=Path(tmp) / "a", plots=False)
-            t_analyze = time.perf_counter() - t0
-            print(f"analyze (no plots): {t_analyze:.2f} s")
-        cols = COLUMNS + (PACED if args.rate > 0 else ()) + ("lost",)
-        print("batch mode          " + " ".join(f"{c:>14s}" for c in cols))
-        for batch in args.batch:
-            rows: dict[str, list[dict]] = {mode: [] for mode in args.mode}
+            walls: dict[Path | None, list[float]] = {tree: [] for tree in trees}
             for i in range(args.runs):
-                for mode in args.mode:
-                    out = Path(tmp) / f"r{batch}-{mode}-{i}"
-                    t0 = time.perf_counter()
-                    _, report = run_replay(POLE, out=out, plots=False, batch_size=batch,
-                                           rate=args.rate, progress=False,
-                                           composed=mode == COMPOSED, **window)
-                    wall = time.perf_counter() - t0
-                    got = read_results(out)["/crash_pipeline/kinematics"]
-                    row = dict(report["pipeline"]["timings"], wall_s=wall,
-                               lost=test.n_samples - sum(len(m.t_s) for m in got))
-                    row["wall/record"] = wall / test.duration_s
-                    rows[mode].append(row)
-            med = {mode: {c: statistics.median(r[c] for r in rs) for c in cols}
-                   for mode, rs in rows.items()}
-            for mode, m in med.items():
-                print(f"{batch:5d} {mode:13s} " + " ".join(
+                for tree in trees:
+                    wall, _ = _fresh(ANALYZE, [str(POLE), f"{tmp}/a{i}"], tree)
+                    walls[tree].append(wall)
+            for tree in trees:
+                print(f"analyze --no-plots [{label[tree]}]: "
+                      f"{statistics.median(walls[tree]):.2f} s (fresh process)")
+        cols = COLUMNS + (PACED if args.rate > 0 else ()) + ("lost",)
+        print("batch tree   mode          " + " ".join(f"{c:>14s}" for c in cols))
+        for batch in args.batch:
+            rows: dict[tuple, list[dict]] = {(t, m): [] for t in trees for m in args.mode}
+            for i in range(args.runs):
+                for tree in trees:
+                    for mode in args.mode:
+                        spec = dict(bag=str(POLE), out=f"{tmp}/r{batch}-{mode}-{i}-"
+                                    f"{len(rows[tree, mode])}-{label[tree]}",
+                                    batch_size=batch, rate=args.rate,
+                                    composed=mode == COMPOSED,
+                                    executor=args.composed_executor)
+                        if args.window is not None:
+                            spec["window"] = args.window
+                        wall, line = _fresh(REPLAY, [json.dumps(spec)], tree)
+                        row = dict(json.loads(line), wall_s=wall)
+                        row["lost"] = test.n_samples - row.pop("recorded")
+                        row["wall/record"] = wall / test.duration_s
+                        rows[tree, mode].append(row)
+            med = {key: {c: statistics.median(r[c] for r in rs) for c in cols}
+                   for key, rs in rows.items()}
+            for (tree, mode), m in med.items():
+                print(f"{batch:5d} {label[tree]:6s} {mode:13s} " + " ".join(
                     f"{m[c]:14.3f}" if isinstance(m[c], float) else f"{m[c]:14d}"
                     for c in cols))
-                if t_analyze:
-                    print(f"      replay/analyze (wall): {m['wall_s'] / t_analyze:.2f}")
-            if len(med) == 2:
-                ratio = med[COMPOSED]["wall_s"] / med[MULTI_PROCESS]["wall_s"]
-                print(f"      composed / multi_process (wall): {ratio:.2f}; wall/record "
-                      f"{med[MULTI_PROCESS]['wall/record']:.2f} -> "
-                      f"{med[COMPOSED]['wall/record']:.2f}")
+            for tree in trees:
+                if (tree, COMPOSED) in med and (tree, MULTI_PROCESS) in med:
+                    mp, co = med[tree, MULTI_PROCESS], med[tree, COMPOSED]
+                    print(f"      [{label[tree]}] composed / multi_process (wall): "
+                          f"{co['wall_s'] / mp['wall_s']:.2f}")
+            for tree in trees[1:]:
+                for mode in args.mode:
+                    before, after = med[tree, mode], med[None, mode]
+                    print(f"      {mode}: {label[tree]} -> this (wall): {before['wall_s']:.2f} "
+                          f"-> {after['wall_s']:.2f} s = {before['wall_s'] / after['wall_s']:.2f}x")
     return 0
 
 

@@ -221,8 +221,20 @@ def _as_float_samples(samples: ArrayLike, what: str = "samples") -> np.ndarray:
 
 
 def _annex_filter_2d(x: np.ndarray, b: np.ndarray, a: np.ndarray, nadd: int) -> np.ndarray:
-    """The Annex A algorithm on a C-contiguous (channels, N) float64 array, N >= 4."""
+    """The Annex A algorithm on a C-contiguous (channels, N) float64 array, N >= 4.
+
+    With ``core/native`` built, the steps below run in one compiled call
+    (``annex_filter_rows`` in biquad.c: the same floats; this form is its reference).
+    """
     c, n = x.shape
+    lib = kernel("biquad")
+    if lib is not None:
+        y = np.empty((c, n))
+        if lib.annex_filter_rows(as_double_ptr(b), as_double_ptr(a), as_double_ptr(x),
+                                 as_double_ptr(y), ctypes.c_long(c), ctypes.c_long(n),
+                                 ctypes.c_long(nadd)) != 0:
+            raise MemoryError("CFC filter: out of memory")
+        return y
     m = n + 2 * nadd  # IndexLastPoint + 1
     # FilterTab: anti-symmetric extension around the first and the last sample.
     tab = np.empty((c, m))
@@ -333,13 +345,14 @@ def cfc_filter(samples: ArrayLike, sample_rate_hz: float, cfc: int, axis: int = 
     b, a = cfc_coefficients(fs, cfc)
     nadd = _n_add_points(fs, n)
 
-    moved = np.moveaxis(x, ax, -1)
+    last = ax == x.ndim - 1  # the common case: no axis moved there and back
+    moved = x if last else np.moveaxis(x, ax, -1)
     lead_shape = moved.shape[:-1]
     x2 = np.ascontiguousarray(moved.reshape(-1, n))
     if x2.shape[0] == 0:
         return np.empty(x.shape)
-    y2 = _annex_filter_2d(x2, b, a, nadd)
-    return np.moveaxis(y2.reshape(*lead_shape, n), -1, ax)
+    y2 = _annex_filter_2d(x2, b, a, nadd).reshape(*lead_shape, n)
+    return y2 if last else np.moveaxis(y2, -1, ax)
 
 
 # --------------------------------------------------------------------------------------------

@@ -33,8 +33,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import cumulative_trapezoid
-from scipy.signal import butter, sosfiltfilt
 
 from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.models._inputs import as_time
@@ -190,6 +188,10 @@ def _filter_2010(x: np.ndarray, fs: float, cutoff_hz: float) -> np.ndarray:
     if not 0.0 < cutoff_hz < fs / 2.0:
         raise CrashInputError("asi", f"the {cutoff_hz:g} Hz filter needs a sample rate above "
                                      f"{2 * cutoff_hz:g} Hz, got {fs:g}")
+    # imported where used: scipy.signal costs a process ~1.5 s, and the report module that
+    # imports this one is on the replay's start-up path
+    from scipy.signal import butter, sosfiltfilt
+
     sos = butter(2, cutoff_hz, btype="low", fs=fs, output="sos")
     pad = int(round(ASI_PAD_S * fs))
     padded = np.concatenate((np.zeros(pad), x, np.zeros(pad)))
@@ -315,6 +317,7 @@ def thiv(t_s: ArrayLike, ax_cg: ArrayLike, ay_cg: ArrayLike, yaw_rate_radps: Arr
         raise CrashInputError(where, f"t0_s = {t0_s!r} leaves fewer than 2 samples")
     t, ax_b, ay_b, r = t[i0:], ax_b[i0:], ay_b[i0:], r[i0:]
     tau = t - t[0]
+    from scipy.integrate import cumulative_trapezoid
 
     psi = cumulative_trapezoid(r, t, initial=0.0)
     c, s = np.cos(psi), np.sin(psi)

@@ -69,6 +69,18 @@ PARAMETERS = (
 )
 
 
+#: what the diagnosis of the record imports (DiagnosisNode.diagnosis)
+DIAGNOSIS_STACK = ("crash_pipeline.workflow.diagnose", "crash_pipeline.report.figure_data",
+                   "crash_pipeline.report.plots")
+
+
+def _import_diagnosis_stack() -> None:
+    import importlib
+
+    for module in DIAGNOSIS_STACK:
+        importlib.import_module(module)
+
+
 class DiagnosisNode(PipelineNode):
     NAME = "diagnosis"
     PARAMETERS = PARAMETERS
@@ -112,6 +124,10 @@ class DiagnosisNode(PipelineNode):
         self.sum_pub = self.output(Summary, "summary")
         if self.diagnose:
             self.subscribe_batches(SampleBatch, "raw", self.on_raw)
+            # the diagnosis stack (scipy.optimize, .ndimage, .signal: 1-2 s of imports) loads
+            # while the batches stream, not after the last one
+            threading.Thread(target=_import_diagnosis_stack, name="diagnosis-imports",
+                             daemon=True).start()
         self.subscribe_batches(Kinematics, "kinematics", lambda m: self.on_msg("kinematics", m))
         self.subscribe_batches(ModelState, "model", lambda m: self.on_msg("model", m))
 

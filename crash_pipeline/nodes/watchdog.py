@@ -20,7 +20,7 @@ import sys
 import threading
 from functools import cache
 
-__all__ = ["add_group", "arm", "disarm", "native", "remove_group"]
+__all__ = ["add_group", "arm", "disarm", "forget_groups", "native", "remove_group"]
 
 _timer: threading.Timer | None = None
 _groups: set[int] = set()
@@ -100,3 +100,9 @@ def remove_group(pgid: int) -> None:
     lib = _load()
     if lib is not None:
         lib.watchdog_remove_group(int(pgid))
+
+
+def forget_groups() -> None:
+    """Forget every registered group (a forked child: its parent's children are not its own)."""
+    for pgid in list(_groups):
+        remove_group(pgid)

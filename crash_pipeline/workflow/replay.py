@@ -38,7 +38,7 @@ import yaml
 
 from crash_pipeline.io.bag_reader import default_params_path, iter_record, read_test
 from crash_pipeline.io.model_params import KelvinParams, read_kelvin_params, write_kelvin_params
-from crash_pipeline.nodes import watchdog
+from crash_pipeline.nodes import forked, watchdog
 from crash_pipeline.nodes.common import WAIT_ENV
 from crash_pipeline.nodes.container import Container
 from crash_pipeline.nodes.isolation import isolated_env, pick_domain_id
@@ -149,16 +149,20 @@ class Children:
     """The node processes of one run; stopping them is idempotent and leaves no orphans."""
 
     def __init__(self) -> None:
-        self.procs: dict[str, subprocess.Popen] = {}
+        self.procs: dict[str, subprocess.Popen | forked.ForkedProcess] = {}
         self.logs: dict[str, Any] = {}
 
     def start(self, name: str, module: str, ns: str, params_file: Path, env: dict) -> None:
         log = tempfile.TemporaryFile(mode="w+")
         self.logs[name] = log
-        self.procs[name] = subprocess.Popen(
-            [sys.executable, "-m", module, "--ros-args", "-r", f"__ns:={ns}", "-r",
-             f"__node:={name}", "--params-file", str(params_file)],
-            env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        args = ["--ros-args", "-r", f"__ns:={ns}", "-r", f"__node:={name}", "--params-file",
+                str(params_file)]
+        if forked.enabled():
+            self.procs[name] = forked.fork_node(name, module, args, env, log)
+        else:
+            self.procs[name] = subprocess.Popen(
+                [sys.executable, "-m", module, *args], env=env, stdout=log,
+                stderr=subprocess.STDOUT, start_new_session=True)
         # an interrupted command that cannot finish its clean-up in time ends its children
         # with it (cli.console_main)
         watchdog.add_group(self.procs[name].pid)
@@ -286,9 +290,12 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
                env=isolated_env(domain), ns=f"/crash_pipeline/r{uuid.uuid4().hex[:10]}",
                composed=composed)
     run.env[WAIT_ENV] = str(run.params_file)
-    # Start the node processes now: their imports (rclpy, numpy, scipy: ~1 s each) overlap the
-    # offline analysis below; they wait for the parameters file before initialising ROS.
+    # Start the node processes now; they wait for the parameters file (the offline analysis
+    # below) before initialising ROS. Forked, they share this process's imports (imported
+    # once, here); started as executables, their imports (~1-2 s each) overlap the analysis.
     # Composed, the nodes are built in _execute, once the parameters file is written.
+    if not composed and forked.enabled():
+        forked.preload(NODES.values())
     for name, module in ({} if composed else NODES).items():
         run.children.start(name, module, run.ns, run.params_file, run.env)
     try:

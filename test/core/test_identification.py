@@ -330,3 +330,22 @@ def test_3d_rotational_parameters_identified_with_full_gyro() -> None:
     for rot, k, c in zip(("roll", "pitch", "yaw"), kr, cr, strict=True):
         assert res.params[f"k_{rot}_nm_per_rad"] == pytest.approx(k, rel=0.02), rot
         assert res.params[f"c_{rot}_nms_per_rad"] == pytest.approx(c, rel=0.05), rot
+
+
+def test_the_hac_statistics_use_scipy_s_correlation_and_t_quantile() -> None:
+    # statistics.py avoids importing scipy.signal and scipy.stats (start-up); what it computes
+    # instead must be theirs: the full cross-correlation (direct sum) and Student's t quantile
+    import scipy.signal
+    import scipy.stats
+
+    from crash_pipeline.core.identification import statistics
+
+    rng = np.random.default_rng(11)
+    for n, m in [(1, 1), (2, 7), (500, 500), (3001, 3001), (777, 31)]:
+        x, y = rng.normal(size=n), rng.normal(size=m)
+        ref = scipy.signal.correlate(x, y, mode="full", method="direct")
+        got = statistics._correlate_full(x, y)
+        assert got.shape == ref.shape
+        assert np.max(np.abs(got - ref)) <= 1e-13 * np.max(np.abs(ref))
+    for dof in (0, 1, 2, 5, 30, 4999):
+        assert statistics._t_quantile(dof) == float(scipy.stats.t.ppf(0.975, max(dof, 1)))

@@ -33,6 +33,25 @@ def test_equals_lfilter_to_the_bit(cls, fs, rows, n, seed) -> None:
                                                    zi=np.zeros((rows, 2)))[0])
 
 
+@settings(max_examples=60, deadline=None)
+@given(cls=st.sampled_from([60, 180, 600, 1000]), fs=st.sampled_from([1e4, 12500.0, 2e4, 5e4]),
+       rows=st.integers(1, 3), n=st.one_of(st.integers(4, 14), st.integers(15, 3000)),
+       seed=st.integers(0, 2**31))
+def test_the_fused_annex_filter_is_its_python_form_to_the_bit(cls, fs, rows, n, seed) -> None:
+    # annex_filter_rows (extension, both passes, the 10-sample start means in numpy's
+    # summation order) against cfc._annex_filter_2d step by step with lfilter
+    b, a = cfc_coefficients(fs, cls)
+    rng = np.random.default_rng(seed)
+    x = (rng.normal(size=(rows, n)) * rng.uniform(1e-3, 1e3)).cumsum(axis=1)
+    nadd = cfc._n_add_points(fs, n)
+    fused = cfc._annex_filter_2d(x, b, a, nadd)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(native.ENV, "0")
+        reference = cfc._annex_filter_2d(x, b, a, nadd)
+    assert fused.shape == (rows, n)
+    assert np.array_equal(fused, reference)
+
+
 def test_cfc_filter_is_the_same_without_the_kernel(monkeypatch) -> None:
     x = np.random.default_rng(3).normal(size=(3, 4321)).cumsum(axis=1)
     with_kernel = cfc_filter(x, 10000.0, 60)

@@ -3,6 +3,7 @@ dropping, a killed node or an interrupt that stops the run cleanly, two runs at 
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -96,7 +97,10 @@ def _wait_until_streaming(out: Path, timeout_s: float = 60) -> None:
 
 
 def _node_of(pid: int) -> str:
-    return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    """What names a node process: its command line (started as an executable) and its process
+    name (forked from the replay: ``cp-<node>``, nodes/forked.py)."""
+    cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    return cmdline + " " + Path(f"/proc/{pid}/comm").read_text().strip()
 
 
 @pytest.mark.parametrize("name, module", [("cfc_filter", "cfc_node"),
@@ -110,7 +114,7 @@ def test_killing_a_node_stops_the_run_naming_it(tmp_path, name, module):
     kids = _wait_for_nodes(proc)
     _wait_until_streaming(out)
     time.sleep(1.0)  # mid-replay: the record takes 3.3 s at --rate 1
-    victim = next(k for k in kids if module in _node_of(k))
+    victim = next(k for k in kids if module in _node_of(k) or f"cp-{name}"[:15] in _node_of(k))
     os.kill(victim, signal.SIGKILL)
     t0 = time.monotonic()
     rc = proc.wait(timeout=30)
@@ -145,14 +149,20 @@ def test_interrupting_replay_stops_everything(tmp_path, sig):
 
 
 def test_two_replays_at_once_do_not_see_each_other(tmp_path):
-    """Each run has its own domain and namespace: run two on one machine at the same time."""
+    """Each run has its own domain and namespace: run two on one machine at the same time.
+    One forks its node processes (the default), the other starts them as executables
+    (nodes/forked.py): the recordings must be the same."""
     outs = [tmp_path / "a", tmp_path / "b"]
+    envs = [dict(os.environ), dict(os.environ, CRASH_PIPELINE_NODE_START="exec")]
     procs = [subprocess.Popen([str(EXE), "replay", str(POLE), "--out", str(o), "--no-plots"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for o in outs]
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e)
+             for o, e in zip(outs, envs, strict=True)]
     for p in procs:
         assert p.wait(timeout=300) == 0, p.stderr.read()
     pa, pb = (canonical_payloads(o) for o in outs)
     assert pa == pb  # neither picked up the other's messages (and both are complete)
+    ra, rb = (json.loads((o / "report.json").read_text()) for o in outs)
+    ra["pipeline"].pop("timings"), rb["pipeline"].pop("timings")
+    assert ra == rb
     assert sum(1 for _ in pa["/crash_pipeline/kinematics"]) == len(
         read_results(outs[0])["/crash_pipeline/filtered"])

@@ -11,12 +11,22 @@ import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from scipy import stats
-from scipy.signal import correlate
+from scipy.special import stdtrit
 
 
 def _t_quantile(dof: int) -> float:
-    return float(stats.t.ppf(0.975, max(int(dof), 1)))
+    # Student's t quantile: what scipy.stats.t.ppf computes (it calls stdtrit), without the
+    # ~0.8 s that importing scipy.stats adds to every process that fits a model
+    return float(stdtrit(max(int(dof), 1), 0.975))
+
+
+def _correlate_full(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``scipy.signal.correlate(x, y, mode="full", method="fft")`` for real 1-D arrays (to
+    rounding): z[k] = sum_i x[i] y[i - k + len(y) - 1]. By numpy's FFT: scipy.signal imports
+    scipy.stats, ~1.2 s of start-up for every process that fits a model."""
+    m = x.size + y.size - 1
+    nfft = 1 << max(0, (m - 1).bit_length())
+    return np.fft.irfft(np.fft.rfft(x, nfft) * np.fft.rfft(y[::-1], nfft), nfft)[:m]
 
 
 def _toeplitz_sandwich(G: np.ndarray, r: np.ndarray, max_lag: int) -> np.ndarray:
@@ -24,12 +34,12 @@ def _toeplitz_sandwich(G: np.ndarray, r: np.ndarray, max_lag: int) -> np.ndarray
     n, p = G.shape
     L = int(min(max_lag, n - 1))
     rc = r - r.mean()
-    gam = correlate(rc, rc, mode="full", method="fft")[n - 1:n + L] / n
+    gam = _correlate_full(rc, rc)[n - 1:n + L] / n
     w = 1.0 - np.arange(L + 1) / (L + 1.0)
     out = np.zeros((p, p))
     for a in range(p):
         for b in range(a, p):
-            cab = correlate(G[:, b], G[:, a], mode="full", method="fft")  # sum_i Ga_i Gb_{i+l}
+            cab = _correlate_full(G[:, b], G[:, a])  # sum_i Ga_i Gb_{i+l}
             mid = n - 1
             pos = cab[mid:mid + L + 1]
             neg = cab[mid - L:mid + 1][::-1]

@@ -14,6 +14,7 @@ import ctypes
 import importlib.util
 import os
 from functools import cache
+from typing import Any
 
 import numpy as np
 
@@ -54,8 +55,14 @@ def kernel(name: str) -> ctypes.CDLL | None:
     return _load(name) if enabled() else None
 
 
-def as_double_ptr(a: np.ndarray) -> ctypes._Pointer:
-    """A C ``double *`` to a C-contiguous float64 array (no copy)."""
+def as_double_ptr(a: np.ndarray) -> Any:
+    """A C ``double *`` argument to a C-contiguous float64 array (no copy); it keeps the
+    array alive while it is in use."""
     if a.dtype != np.float64 or not a.flags.c_contiguous:
         raise ValueError("as_double_ptr: need a C-contiguous float64 array")
-    return a.ctypes.data_as(_DOUBLE_P)
+    try:
+        # a reference through the buffer protocol: ~7x cheaper than ndarray.ctypes, which
+        # was a fifth of an objective evaluation's cost
+        return ctypes.byref(ctypes.c_double.from_buffer(a))
+    except (TypeError, ValueError):  # a read-only or empty array
+        return a.ctypes.data_as(_DOUBLE_P)
