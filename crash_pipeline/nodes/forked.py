@@ -9,9 +9,9 @@ environment (domain, discovery), its own rcl context initialised after the fork.
 shares the parent's imported modules copy-on-write. It is still a separate process: killing it
 stops only it, and the replay sees its exit status as with a started executable.
 
-Linux and macOS (``os.fork``), from a process with no other thread (the ``crash-pipeline``
-command is one); else, or with ``CRASH_PIPELINE_NODE_START=exec``, each node starts as its
-executable.
+Linux and macOS (``os.fork``), from a process that has not initialised DDS and runs no other
+thread (the ``crash-pipeline`` command); else, or with ``CRASH_PIPELINE_NODE_START=exec``,
+each node starts as its executable.
 """
 
 from __future__ import annotations
@@ -37,21 +37,61 @@ START_ENV = "CRASH_PIPELINE_NODE_START"
 
 def enabled() -> bool:
     """True when nodes are forked rather than started as executables: where fork exists and
-    this process has no other thread. A thread may hold a lock the child would then wait for
-    forever, and a process that has used DDS before (a caller's own rclpy, an earlier
-    composed run) keeps Fast DDS threads whose state a child would inherit without them."""
+    this process runs no thread but its own and LTTng's (see :func:`_foreign_threads`)."""
     return (hasattr(os, "fork") and os.environ.get(START_ENV, "fork") != "exec"
-            and _threads() == 1)
+            and _foreign_threads() == 0 and (_lttng() is not None or not _lttng_loaded()))
 
 
-def _threads() -> int:
-    """This process's threads, native ones included (Linux), else the Python ones."""
+def _foreign_threads() -> int:
+    """Threads besides this one and LTTng-UST's two listeners (which rclpy's libraries start
+    when they load, and which :func:`fork_node` forks the way LTTng prescribes). Any other
+    may hold a lock the child then waits for forever; and a process that has used DDS (a
+    caller's own rclpy, an earlier composed run) keeps Fast DDS threads whose state a child
+    would inherit without them: replays forked from such a process never became ready."""
+    import threading
+
+    if threading.active_count() > 1:
+        return threading.active_count() - 1
     try:
-        return len(os.listdir("/proc/self/task"))
-    except OSError:
-        import threading
+        native = len(os.listdir("/proc/self/task"))
+    except OSError:  # not Linux: the Python threads are all we can see
+        return 0
+    return native - 1 - (2 if _lttng_loaded() else 0)
 
-        return threading.active_count()
+
+def _lttng_library() -> str | None:
+    """The path of the LTTng-UST library loaded in this process (Linux), or None."""
+    try:
+        with open("/proc/self/maps") as maps:
+            for line in maps:
+                path = line.rsplit(None, 1)[-1]
+                if "/liblttng-ust-" in path and "tracepoint" not in path \
+                        or path.endswith("/liblttng-ust.so.0") or "/liblttng-ust.so." in path:
+                    return path
+    except OSError:
+        pass
+    return None
+
+
+def _lttng_loaded() -> bool:
+    return _lttng_library() is not None
+
+
+def _lttng() -> tuple | None:
+    """LTTng-UST's fork hooks (what its liblttng-ust-fork.so wraps fork with): before, after
+    in the parent, after in the child, each taking a ``sigset_t *``; None if not loaded or
+    not found."""
+    path = _lttng_library()
+    if path is None:
+        return None
+    lib = ctypes.CDLL(path)
+    for prefix in ("ust_", "lttng_ust_"):  # LTTng-UST < 2.13, >= 2.13
+        try:
+            return tuple(getattr(lib, f"{prefix}{hook}")
+                         for hook in ("before_fork", "after_fork_parent", "after_fork_child"))
+        except AttributeError:
+            continue
+    return None
 
 
 def preload(modules: Iterable[str]) -> None:
@@ -93,9 +133,17 @@ def fork_node(name: str, module: str, args: list[str], env: dict[str, str],
     executable's name), environment ``env``, stdout and stderr to ``log``."""
     sys.stdout.flush()
     sys.stderr.flush()
+    hooks = _lttng()
+    sigset = ctypes.create_string_buffer(256)  # a sigset_t (128 bytes on Linux), with room
+    if hooks is not None:
+        hooks[0](sigset)  # LTTng's locks taken, signals blocked, for the fork
     pid = os.fork()
     if pid:
+        if hooks is not None:
+            hooks[1](sigset)
         return ForkedProcess(pid, [module, *args])
+    if hooks is not None:
+        hooks[2](sigset)  # LTTng re-initialised in the child (its listener threads restart)
     status = 1
     try:
         os.setsid()  # its own group: the replay stops a node with its children

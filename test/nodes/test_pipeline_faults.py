@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from crash_pipeline.io.results_mcap import canonical_payloads, read_results
+from crash_pipeline.workflow.replay import NODES
 
 ROOT = Path(__file__).resolve().parents[2]
 POLE = ROOT / "bags" / "pole_35kmh"
@@ -137,6 +138,13 @@ def test_interrupting_replay_stops_everything(tmp_path, sig):
     out = tmp_path / "stopped"
     proc = _start_replay(out)
     kids = _wait_for_nodes(proc)
+    # the command forks its node processes (nodes/forked.py), each named after its node as
+    # soon as it runs
+    names, deadline = None, time.monotonic() + 10.0
+    while names != sorted(f"cp-{name}"[:15] for name in NODES) and time.monotonic() < deadline:
+        names = sorted(Path(f"/proc/{k}/comm").read_text().strip() for k in kids)
+        time.sleep(0.05)
+    assert names == sorted(f"cp-{name}"[:15] for name in NODES)
     time.sleep(1.0)
     proc.send_signal(sig)
     t0 = time.monotonic()
