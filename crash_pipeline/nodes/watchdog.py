@@ -20,10 +20,12 @@ import sys
 import threading
 from functools import cache
 
-__all__ = ["add_group", "arm", "disarm", "forget_groups", "native", "remove_group"]
+__all__ = ["add_group", "arm", "disarm", "disarm_if", "forget_groups", "native",
+           "remove_group"]
 
 _timer: threading.Timer | None = None
 _groups: set[int] = set()
+_armed = 0  # how many times arm() was called: the token of the current arming
 
 
 @cache
@@ -48,17 +50,19 @@ def native() -> bool:
     return _load() is not None
 
 
-def arm(seconds: float, status: int, line: str = "") -> None:
+def arm(seconds: float, status: int, line: str = "") -> int:
     """After ``seconds``, SIGKILL the registered process groups (``add_group``), write
     ``line`` to stderr and end the process with ``status`` (``os._exit``: no clean-up runs),
-    unless ``disarm`` is called first. Re-arming replaces."""
-    global _timer
+    unless ``disarm`` is called first. Re-arming replaces. Returns a token for
+    :func:`disarm_if`."""
+    global _timer, _armed
     disarm()
+    _armed += 1
     sys.stdout.flush()
     sys.stderr.flush()
     lib = _load()
     if lib is not None and lib.watchdog_arm(float(seconds), int(status), line.encode()) == 0:
-        return
+        return _armed
 
     def fire() -> None:
         for g in list(_groups):
@@ -73,6 +77,14 @@ def arm(seconds: float, status: int, line: str = "") -> None:
     _timer = threading.Timer(seconds, fire)
     _timer.daemon = True
     _timer.start()
+    return _armed
+
+
+def disarm_if(token: int) -> None:
+    """Disarm, unless the watchdog was armed again since ``arm`` returned ``token`` (an
+    interrupt's own bound, say, stays)."""
+    if token == _armed:
+        disarm()
 
 
 def disarm() -> None:

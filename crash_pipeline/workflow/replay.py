@@ -408,6 +408,7 @@ def _execute(run: _Run) -> tuple[Path, dict]:
         rclpy.init(args=args, domain_id=run.domain,
                    signal_handler_options=SignalHandlerOptions.NO)
         container: Container | None = None
+        node = None
         try:
             node = ReplayNode(test, nodes=list(NODES), batch_size=run.batch_size,
                               window=run.window, rate=run.rate, clock=run.clock,
@@ -435,11 +436,8 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                 # keep this participant until the nodes are gone: peers that vanish first can
                 # delay their shutdown
                 run.children.wait_all(30.0)
-                node.destroy_node()
         finally:
-            if container is not None:
-                container.destroy()
-            rclpy.shutdown()
+            _teardown(node if container is None else None, container)
         marks["nodes_gone"] = time.perf_counter()
         offline.join()
         report = _merge(deferred["report"], summary, COMPOSED if run.composed else MULTI_PROCESS)
@@ -459,6 +457,34 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                                          if k in TIMING_KEYS}
         (stage / REPORT).write_text(report_json_text(report), encoding="utf-8")
     return run.out_dir, report
+
+
+#: how long this process's DDS teardown may take before the run ends as failed
+TEARDOWN_TIMEOUT_S = 30.0
+
+
+def _teardown(node, container: Container | None) -> None:
+    """Destroy the replay node (or the composed nodes) and this process's ROS context. Fast
+    DDS can block there when peers vanish (docs/decisions.md, "A node's end"): after
+    TEARDOWN_TIMEOUT_S the C watchdog ends the command (exit 3, no output written), with
+    every thread's stack written to stderr first, rather than let it hang."""
+    import faulthandler
+
+    import rclpy
+
+    faulthandler.dump_traceback_later(0.8 * TEARDOWN_TIMEOUT_S)
+    token = watchdog.arm(TEARDOWN_TIMEOUT_S, 3, "crash-pipeline: pipeline failed: the "
+                         f"replay's DDS teardown blocked for {TEARDOWN_TIMEOUT_S:g} s (thread "
+                         "stacks above)\n")
+    try:
+        if container is not None:
+            container.destroy()
+        elif node is not None:
+            node.destroy_node()
+        rclpy.shutdown()
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+        watchdog.disarm_if(token)  # an interrupt's own bound (cli) stays armed
 
 
 def diagnosis_figures(figure_data: Path, folder: Path) -> list[Path]:

@@ -47,6 +47,12 @@ def test_disarmed_or_rearmed_watchdog_does_not_fire():
     # re-armed: only the last one counts
     proc, _ = _run("watchdog.arm(0.3, 7, 'first'); watchdog.arm(0.6, 5, 'second')", sleep=20)
     assert proc.returncode == 5 and proc.stderr == "second"
+    # disarm_if: the replay's teardown bound gives way to an interrupt's, armed since
+    proc, _ = _run("t = watchdog.arm(5.0, 3, 'teardown'); watchdog.arm(0.3, 130, 'interrupt');"
+                   " watchdog.disarm_if(t)", sleep=20)
+    assert proc.returncode == 130 and proc.stderr == "interrupt"
+    proc, _ = _run("t = watchdog.arm(0.3, 3, 'teardown'); watchdog.disarm_if(t)", sleep=1)
+    assert proc.returncode == 9 and proc.stderr == ""
 
 
 @pytest.mark.skipif(not watchdog.native(), reason="the compiled watchdog is not built")
