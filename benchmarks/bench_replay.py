@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -37,6 +38,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 POLE = ROOT / "bags" / "pole_35kmh"
 MULTI_PROCESS, COMPOSED = "multi_process", "composed"
+#: a run that takes longer counts as failed (the figures say how many)
+RUN_TIMEOUT_S = 180.0
 
 COLUMNS = ("wall_s", "wall/record", "startup_s", "streaming_s", "samples_per_s_per_channel",
            "summary_s", "shutdown_s", "total_s")
@@ -70,11 +73,20 @@ def _fresh(code: str, args: list[str], tree: Path | None) -> tuple[float, str]:
         env["PYTHONPATH"] = os.pathsep.join([str(tree), env.get("PYTHONPATH", "")]).rstrip(
             os.pathsep)
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True,
-                          text=True, timeout=600)
+    try:
+        done = subprocess.run([sys.executable, "-c", code, *args], env=env,
+                              capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    except subprocess.TimeoutExpired as err:
+        tail = (err.stderr or b"")[-3000:]
+        print(f"bench_replay: a run did not end within {RUN_TIMEOUT_S:g} s "
+              f"({tree or 'this tree'}); its stderr:\n"
+              f"{tail.decode() if isinstance(tail, bytes) else tail}", file=sys.stderr)
+        return math.nan, ""
     wall = time.perf_counter() - t0
     if done.returncode != 0:
-        sys.exit(f"bench_replay: a run failed ({tree or 'this tree'}):\n{done.stderr[-2000:]}")
+        print(f"bench_replay: a run failed ({tree or 'this tree'}):\n{done.stderr[-3000:]}",
+              file=sys.stderr)
+        return math.nan, ""
     lines = done.stdout.strip().splitlines()
     return wall, lines[-1] if lines else ""
 
@@ -120,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         print("batch tree   mode          " + " ".join(f"{c:>14s}" for c in cols))
         for batch in args.batch:
             rows: dict[tuple, list[dict]] = {(t, m): [] for t in trees for m in args.mode}
+            failed = {key: 0 for key in rows}
             for i in range(args.runs):
                 for tree in trees:
                     for mode in args.mode:
@@ -131,12 +144,18 @@ def main(argv: list[str] | None = None) -> int:
                         if args.window is not None:
                             spec["window"] = args.window
                         wall, line = _fresh(REPLAY, [json.dumps(spec)], tree)
+                        if not line:
+                            failed[tree, mode] += 1
+                            continue
                         row = dict(json.loads(line), wall_s=wall)
                         row["lost"] = test.n_samples - row.pop("recorded")
                         row["wall/record"] = wall / test.duration_s
                         rows[tree, mode].append(row)
             med = {key: {c: statistics.median(r[c] for r in rs) for c in cols}
-                   for key, rs in rows.items()}
+                   for key, rs in rows.items() if rs}
+            for key, n in failed.items():
+                if n:
+                    print(f"      [{label[key[0]]}] {key[1]}: {n} of {args.runs} run(s) failed")
             for (tree, mode), m in med.items():
                 print(f"{batch:5d} {label[tree]:6s} {mode:13s} " + " ".join(
                     f"{m[c]:14.3f}" if isinstance(m[c], float) else f"{m[c]:14d}"
