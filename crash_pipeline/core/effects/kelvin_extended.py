@@ -105,8 +105,7 @@ def _rk4_one_mass_native(lib, law: ForceLaw, m: float, v0: float, t0: float, h: 
     n = lib.rk4_one_mass(as_double_ptr(p), ctypes.c_double(m), ctypes.c_double(v0),
                          ctypes.c_double(t0), ctypes.c_double(h), ctypes.c_long(n_steps),
                          *(as_double_ptr(row) for row in out), ctypes.byref(sep))
-    ts, xs, vs, acc = (row[:n].copy() for row in out)
-    return ts, xs, vs, acc, bool(sep.value)
+    return out[0, :n], out[1, :n], out[2, :n], out[3, :n], bool(sep.value)
 
 
 def _one_mass_solution(law: ForceLaw, m: float, v0: float, tau: float, t_end: float,
@@ -115,22 +114,22 @@ def _one_mass_solution(law: ForceLaw, m: float, v0: float, tau: float, t_end: fl
     """``state=False``: the acceleration and force only (x, v on the samples are skipped, the
     interpolation is most of a simulation's cost)."""
     tn, xn, vn, an, separated = _rk4_one_mass(law, m, v0, tau, t_end, h)
-    inside = tp <= tn[-1]
-    ti = tp[inside]
+    ni = int(np.searchsorted(tp, tn[-1], side="right"))  # tp[:ni] <= tn[-1] (tp increasing)
+    ti = tp[:ni]
     xp = np.empty(tp.size) if state else np.full(tp.size, math.nan)
     vp = np.empty(tp.size) if state else np.full(tp.size, math.nan)
     ap = np.zeros(tp.size)
     if state:
-        xp[inside] = hermite(ti, tn, xn, vn)
-        vp[inside] = hermite(ti, tn, vn, an)
-    ap[inside] = np.interp(ti, tn, an)
-    if np.any(~inside):
-        tt = tp[~inside] - tn[-1]
+        xp[:ni] = hermite(ti, tn, xn, vn)
+        vp[:ni] = hermite(ti, tn, vn, an)
+    ap[:ni] = np.interp(ti, tn, an)
+    if ni < tp.size:
+        tt = tp[ni:] - tn[-1]
         if separated:
-            xp[~inside], vp[~inside], ap[~inside] = free_motion(tt, xn[-1], vn[-1], drag_after)
+            xp[ni:], vp[ni:], ap[ni:] = free_motion(tt, xn[-1], vn[-1], drag_after)
         else:
-            xp[~inside] = xn[-1] + vn[-1] * tt
-            vp[~inside] = vn[-1]
+            xp[ni:] = xn[-1] + vn[-1] * tt
+            vp[ni:] = vn[-1]
     return ContactSolution(x=xp, v=vp, a=ap, force=-m * ap,
                            separation_velocity_mps=float(vn[-1]) if separated else math.nan,
                            a_first=float(an[0]), f_first=float(-m * an[0]), t_nodes=tn,
@@ -203,13 +202,14 @@ def _simulate(t_s, mass_kg, v0_mps, k_n_per_m, c_ns_per_m, effects, yaw_rate_rad
     t_end = float(t[-1])
     law = force_law(k, c, **terms)  # type: ignore[arg-type]
     n = t.size
-    x = np.zeros(n)
-    v = np.full(n, v0)
+    # t is increasing: the samples from the contact on are a suffix (views, not masked copies;
+    # an objective runs this thousands of times)
+    j0 = int(np.searchsorted(t, tau))
     a = np.zeros(n)
-    f = np.zeros(n)
+    if not accel_only:
+        x, v, f = np.zeros(n), np.full(n, v0), np.zeros(n)
     extra: dict[str, np.ndarray] = {}
-    post = t >= tau
-    tp = t[post]
+    tp = t[j0:]
     sol: ContactSolution | None = None
     if t_end > tau:
         for e in active:
@@ -222,25 +222,26 @@ def _simulate(t_s, mass_kg, v0_mps, k_n_per_m, c_ns_per_m, effects, yaw_rate_rad
         if sol is None:
             sol = _one_mass_solution(law, m, v0, tau, t_end, 5e-4 if h_max_s is None
                                      else h_max_s, tp, drag_after, state=not accel_only)
-        a[post] = sol.a
+        a[j0:] = sol.a
         if not accel_only:
-            x[post], v[post], f[post] = sol.x, sol.v, sol.force
-        for key, val in sol.extra.items():
-            extra[key] = np.zeros(n)
-            extra[key][post] = val
+            x[j0:], v[j0:], f[j0:] = sol.x, sol.v, sol.force
+            for key, val in sol.extra.items():
+                extra[key] = np.zeros(n)
+                extra[key][j0:] = val
     if drag_before > 0.0:
-        pre = ~post
-        a[pre] = -drag_before
-        v[pre] = v0 + drag_before * (tau - t[pre])
+        a[:j0] = -drag_before
+        if not accel_only:
+            v[:j0] = v0 + drag_before * (tau - t[:j0])
     # contact between samples: the sample before it carries the fraction w of the contact
     # value (the step smeared linearly over one interval), so outputs are continuous in tau
-    j = int(np.searchsorted(t, tau))
+    j = j0
     if 0 < j < n and sol is not None:
         w = (t[j] - tau) / (t[j] - t[j - 1])
         if w > 0.0:
             a[j - 1] = w * sol.a_first + (1.0 - w) * a[j - 1] if drag_before > 0.0 \
                 else w * sol.a_first
-            f[j - 1] = w * sol.f_first
+            if not accel_only:
+                f[j - 1] = w * sol.f_first
     channels = {"x": a if accel_only else a.copy()}
     signals = Signals(yaw_rate_radps, yaw_acc_radps2)
     for e in active:

@@ -99,30 +99,30 @@ class SecondMass(Effect):
                        k_u=ENGINE_UNLOAD_RATIO * kb if kb > 0.0 else None)
         (tn, x1, v1, x2, v2, a1, _a2, fb, free) = _rk4_two_masses(
             body_law, f2, m1, m2, k12, c12, float(sm["gap_m"]), v0_mps, tau, t_end, h)
-        inside = tp <= tn[-1]
-        ti = tp[inside]
+        ni = int(np.searchsorted(tp, tn[-1], side="right"))  # tp[:ni] <= tn[-1]
+        ti = tp[:ni]
         xp, vp, ap, fp = (np.zeros(tp.size) for _ in range(4))
         xe = np.zeros(tp.size)
         if state:
-            xp[inside] = hermite(ti, tn, x1, v1)
-            vp[inside] = hermite(ti, tn, v1, a1)
-            xe[inside] = hermite(ti, tn, x2, v2)
+            xp[:ni] = hermite(ti, tn, x1, v1)
+            vp[:ni] = hermite(ti, tn, v1, a1)
+            xe[:ni] = hermite(ti, tn, x2, v2)
         else:
-            xp[inside] = vp[inside] = xe[inside] = np.nan
-        ap[inside] = np.interp(ti, tn, a1)
-        fp[inside] = np.interp(ti, tn, fb)
+            xp[:ni] = vp[:ni] = xe[:ni] = np.nan
+        ap[:ni] = np.interp(ti, tn, a1)
+        fp[:ni] = np.interp(ti, tn, fb)
         sep_v = math.nan
-        if free and np.any(~inside):
-            tt = tp[~inside] - tn[-1]
+        if free and ni < tp.size:
+            tt = tp[ni:] - tn[-1]
             vcg = (m1 * v1[-1] + m2 * v2[-1]) / m
             xcg = (m1 * x1[-1] + m2 * x2[-1]) / m
             mr = m1 * m2 / m
             q, qd, qdd = free_oscillator(tt, x2[-1] - x1[-1], v2[-1] - v1[-1], k12, c12, mr)
             x_cg, v_cg, a_cg = free_motion(tt, xcg, vcg, drag_after_mps2)
-            xp[~inside] = x_cg - (m2 / m) * q
-            vp[~inside] = v_cg - (m2 / m) * qd
-            ap[~inside] = a_cg - (m2 / m) * qdd
-            xe[~inside] = x_cg + (m1 / m) * q
+            xp[ni:] = x_cg - (m2 / m) * q
+            vp[ni:] = v_cg - (m2 / m) * qd
+            ap[ni:] = a_cg - (m2 / m) * qdd
+            xe[ni:] = x_cg + (m1 / m) * q
             sep_v = float(v1[-1])
         return ContactSolution(x=xp, v=vp, a=ap, force=fp, separation_velocity_mps=sep_v,
                                a_first=float(a1[0]), f_first=float(fb[0]), t_nodes=tn,
@@ -202,4 +202,4 @@ def _rk4_two_masses_native(lib, f1: ForceLaw, f2: ForceLaw, m1: float, m2: float
     n = lib.rk4_two_masses(as_double_ptr(p1), as_double_ptr(p2), d(m1), d(m2), d(k12), d(c12),
                            d(gap), d(v0), d(t0), d(h), ctypes.c_long(n_steps),
                            *(as_double_ptr(row) for row in out), ctypes.byref(free))
-    return (*(row[:n].copy() for row in out), bool(free.value))
+    return (*(row[:n] for row in out), bool(free.value))
