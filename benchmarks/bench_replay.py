@@ -74,8 +74,11 @@ def _fresh(code: str, args: list[str], tree: Path | None) -> tuple[float, str]:
             os.pathsep)
     t0 = time.perf_counter()
     try:
+        # from a neutral folder: ``python -c`` puts the working folder first on the path,
+        # which would shadow ``tree``
         done = subprocess.run([sys.executable, "-c", code, *args], env=env,
-                              capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+                              cwd=tempfile.gettempdir(), capture_output=True, text=True,
+                              timeout=RUN_TIMEOUT_S)
     except subprocess.TimeoutExpired as err:
         tail = (err.stderr or b"")[-3000:]
         print(f"bench_replay: a run did not end within {RUN_TIMEOUT_S:g} s "
