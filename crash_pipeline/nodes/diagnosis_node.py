@@ -125,9 +125,10 @@ class DiagnosisNode(PipelineNode):
         if self.diagnose:
             self.subscribe_batches(SampleBatch, "raw", self.on_raw)
             # the diagnosis stack (scipy.optimize, .ndimage, .signal: 1-2 s of imports) loads
-            # while the batches stream, not after the last one
-            threading.Thread(target=_import_diagnosis_stack, name="diagnosis-imports",
-                             daemon=True).start()
+            # now, before the node is ready: after the last batch it would lengthen the
+            # summary, and on a thread while the batches stream it held the interpreter lock
+            # against them (batch latency p99 at --rate 1: 120 -> 310 ms)
+            _import_diagnosis_stack()
         self.subscribe_batches(Kinematics, "kinematics", lambda m: self.on_msg("kinematics", m))
         self.subscribe_batches(ModelState, "model", lambda m: self.on_msg("model", m))
 
