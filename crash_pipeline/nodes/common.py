@@ -4,9 +4,9 @@ end-of-run work off the callbacks, timeouts and exit codes.
 Lock-step contract: batch ``seq`` k of every stage is computed from exactly batch k of its
 inputs (plus the node's own state), so results never depend on scheduling. Every node checks
 that sequence numbers arrive without gaps and fails loudly on a gap, on a peer that never
-appears (discovery timeout) or one that stops sending (stall timeout). After each batch a node
-publishes ``Ack(node, seq)`` on the run's ``acks`` topic; the replay uses them for flow control
-and to name a stalled stage.
+appears (discovery timeout) or one that stops sending (stall timeout). The recorder publishes
+``Ack(node, seq)`` on the run's ``acks`` topic after each batch (the replay's flow control), the
+other stages after every ``ACK_EVERY``-th (the replay names a stalled stage by them).
 
 Parameters are declared with their types and descriptors (``Param``); the physical ones have no
 default, so a missing one stops the node with one line naming it, and a parameter the node does
@@ -53,6 +53,12 @@ EXIT_FAILED = 3       # a pipeline fault: gap, stall, no peer, bad data, bad par
 EXIT_INTERRUPTED = 130
 
 INF = math.inf
+
+
+#: a stage acknowledges every ACK_EVERY-th batch (and the final one): only the recorder's acks,
+#: one per batch, drive the flow control; the others name a stalled stage, and an ack per
+#: batch from each stage was a third of the replay's callbacks (docs/decisions.md)
+ACK_EVERY = 8
 
 
 def quiet_publisher() -> dict:
@@ -269,9 +275,11 @@ class PipelineNode(Node):
 
     def publish_batch(self, pub, *, last: bool = False, **fields) -> None:
         """Publish a batch of ``pub``'s type (CDR bytes written from numpy: ``cdr.encode``)
-        and acknowledge its ``seq``; ``last``: the node is done."""
+        and acknowledge every ACK_EVERY-th ``seq`` and the record's final one; ``last``: the
+        node is done."""
         pub.publish(cdr.encode(pub.msg_type.__name__, **fields))
-        self.ack(fields["seq"])
+        if last or fields.get("final") or fields["seq"] % ACK_EVERY == 0:
+            self.ack(fields["seq"])
         if last:
             self.done = True
 
