@@ -94,21 +94,30 @@ def planar_diagnosis_data(test: CrashTest, cfg: AnalysisConfig, contact_time_s: 
                                   filter=lambda x: cfc_filter(x, rate, cfg.total_vehicle_cfc),
                                   **options)
 
-    estimate = vehicle.yaw_inertia_kgm2
-    if "yaw_inertia_kgm2" in geo.estimated:
-        # the inertia with a barrier friction beside it (else it takes up the friction's yaw
-        # moment), then the frictionless baseline on that inertia
-        car = identify(vehicle, fit_rear_ratio=True, fit_yaw_inertia=True, fit_friction=True)
-        vehicle = dataclasses.replace(vehicle, yaw_inertia_kgm2=car.yaw_inertia_kgm2,
-                                      rear_stiffness_ratio=car.rear_stiffness_ratio)
+    estimate = vehicle
+    inertia = "yaw_inertia_kgm2" in geo.estimated
+    corners = bool({"vehicle_length_m", "cg_to_front_m"} & set(geo.estimated))
+    if inertia or corners:
+        # what was estimated is identified with a barrier friction beside it (else the inertia
+        # takes up the friction's yaw moment), then the frictionless baseline on that car: an
+        # estimated geometry left as it is leaves a misfit that catalogue effects take up
+        car = identify(vehicle, fit_rear_ratio=True, fit_yaw_inertia=inertia,
+                       fit_friction=True, fit_geometry=corners)
+        vehicle = dataclasses.replace(car.vehicle, yaw_damping_per_s=vehicle.yaw_damping_per_s)
     fit = identify(vehicle, fit_rear_ratio=True)
     notes = [f"The baseline's rear-corner element is {fit.rear_stiffness_ratio:.2f} x the "
              "front's (identified with k and c: a car's tail is not built like its front).",
              yaw_note]
-    if "yaw_inertia_kgm2" in geo.estimated:
+    if inertia:
         notes.append(f"Yaw inertia identified from the record: {fit.yaw_inertia_kgm2:.0f} kg m^2 "
                      f"(with a barrier friction beside it; the mass-based estimate, "
-                     f"{estimate:.0f} kg m^2, was its start).")
+                     f"{estimate.yaw_inertia_kgm2:.0f} kg m^2, was its start).")
+    if corners:
+        notes.append(f"Corner positions identified from the record: length "
+                     f"{vehicle.length_m:.2f} m, CG {vehicle.cg_to_front_m:.2f} m behind the "
+                     f"front (with a barrier friction beside them; the mass-based estimates, "
+                     f"{estimate.length_m:.2f} m and {estimate.cg_to_front_m:.2f} m, were their "
+                     "start).")
     vehicle = dataclasses.replace(vehicle, rear_stiffness_ratio=fit.rear_stiffness_ratio,
                                   yaw_inertia_kgm2=fit.yaw_inertia_kgm2)
     sim = fit.simulation

@@ -164,3 +164,35 @@ def test_an_offset_too_small_to_move_the_velocity_is_not_a_finding():
     sc = fx.scale(K, C, M, V0, 0.5, "planar_contact")
     assert bias.physics_checks({"bias_x_mps2": 0.014, "bias_y_mps2": 0.022}, sc)[0][1] is True
     assert bias.physics_checks({"bias_x_mps2": 0.15, "bias_y_mps2": 0.0}, sc) == []
+
+
+def test_a_friction_below_the_planar_model_s_own_discrepancy_is_not_a_finding():
+    from crash_pipeline.core.effects.barrier_friction import MIN_FRICTION_MU
+    from crash_pipeline.core.models.planar_contact import (
+        PlanarVehicle,
+        simulate_planar_contact,
+    )
+
+    friction = fx.effect("barrier_friction")
+    sc = fx.scale(K, C, M, V0, 0.5, "planar_contact")
+    assert friction.physics_checks({"mu": 0.06}, sc)[0][1] is True
+    assert friction.physics_checks({"mu": 0.2}, sc) == []
+    # what the floor is not: a transverse sensitivity at ISO 6487's 5 % limit, with the worst
+    # signs, reads as a friction far below it (least-squares projection of the cross-axis
+    # error onto the response to mu, at 20 deg and 25 m/s)
+    car = PlanarVehicle(1200.0, 1900.0, 4.2, 1.7, 1.8, rear_stiffness_ratio=0.6)
+    t = np.arange(0, 2500) / 1e4
+
+    def body(mu):
+        r = simulate_planar_contact(car, 25.0, 20.0, 1.2e6, 8000.0, t, friction_mu=mu)
+        return np.concatenate([r.ax_cg_mps2, r.ay_cg_mps2])
+
+    a0 = body(0.0)
+    d_mu = (body(0.02) - a0) / 0.02
+    n = t.size
+    worst = 0.0
+    for sx in (-0.05, 0.05):
+        for sy in (-0.05, 0.05):
+            err = np.concatenate([sx * a0[n:], sy * a0[:n]])
+            worst = max(worst, abs(float(err @ d_mu / (d_mu @ d_mu))))
+    assert 0.002 < worst < 0.02 < MIN_FRICTION_MU

@@ -269,3 +269,26 @@ def test_identification_recovers_the_tyres_yaw_damping() -> None:
                              window_s=(0.0, 0.3), fit_yaw_damping=True)
     assert fit.yaw_damping_per_s == pytest.approx(2.0, rel=0.05)
     assert fit.k_n_per_m == pytest.approx(8.0e5, rel=0.03)
+
+
+def test_identification_recovers_the_corner_positions_of_an_estimated_geometry() -> None:
+    # the record's car is 8 % longer than the estimate and its CG 6 % further back; the tail
+    # is softer: only the corners' positions time the tail slap and set the lever arms
+    true = PlanarVehicle(893.0, VEH.yaw_inertia_kgm2, 1.08 * VEH.length_m, VEH.width_m,
+                         1.06 * VEH.cg_to_front_m, rear_stiffness_ratio=0.6)
+    t = np.arange(-0.01, 0.3, 5e-4)
+    clean = simulate_planar_contact(true, V0, ANGLE, 8.0e5, 6000.0, t)
+    rng = np.random.default_rng(5)
+    noisy = [clean.ax_cg_mps2 + rng.normal(0.0, 3.0, t.size),
+             clean.ay_cg_mps2 + rng.normal(0.0, 3.0, t.size),
+             clean.yaw_rate_radps + rng.normal(0.0, 0.03, t.size)]
+    fixed = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
+                               fit_rear_ratio=True)
+    fit = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
+                             fit_rear_ratio=True, fit_geometry=True)
+    assert fit.vehicle.length_m == pytest.approx(true.length_m, rel=0.02)
+    assert fit.vehicle.cg_to_front_m == pytest.approx(true.cg_to_front_m, rel=0.02)
+    assert fit.rear_stiffness_ratio == pytest.approx(0.6, rel=0.05)
+    assert fit.rmse["ay"] < 0.5 * fixed.rmse["ay"]
+    # without the option the geometry stays the stated one
+    assert fixed.vehicle.length_m == VEH.length_m

@@ -194,8 +194,11 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
                             if not fx.effect(f.effects[0]).is_sensor_effect][:1]
             # vehicle physics that the selection masks: a soft onset hides the sharp start a
             # rate damping gives, so alone it may explain nothing and together clearly more
-            runners += [f for f in singles if f.effects[0] not in selected and f not in eligible
-                        and not fx.effect(f.effects[0]).is_sensor_effect][:max_masked]
+            # (a single that ended worse than the model it extends did not converge: nested,
+            # it cannot be worse at its optimum, and it is not tried again)
+            masked = [f for f in singles if f.effects[0] not in selected and f not in eligible
+                      and not fx.effect(f.effects[0]).is_sensor_effect][:max_masked]
+            runners += [f for f in masked if f.delta_chi2_eff >= 0.0]
             for f in runners:
                 nm = f.effects[0]
                 names = tuple(selected) + (nm,)

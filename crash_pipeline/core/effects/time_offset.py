@@ -6,6 +6,10 @@ from collections.abc import Mapping
 
 from crash_pipeline.core.effects.base import MEASUREMENT, Effect, ParamSpec, TestScale
 
+#: how exactly a test's contact instant is known (a tape switch, or the trigger crossing of a
+#: pulse that builds up over the first millimetres): an offset below this is not a finding
+CONTACT_TOLERANCE_S = 0.001
+
 
 class TimeOffset(Effect):
     """True contact at t = tau after the stated one: every state is shifted,
@@ -36,6 +40,10 @@ class TimeOffset(Effect):
                        ) -> list[tuple[str, bool]]:
         if abs(params["offset_s"]) > 0.0145:
             return [("time offset at its 15 ms bound", True)]
+        if abs(params["offset_s"]) < CONTACT_TOLERANCE_S:
+            return [(f"time offset {params['offset_s'] * 1e3:+.2f} ms, within the "
+                     f"{CONTACT_TOLERANCE_S * 1e3:.0f} ms a contact instant is known to: "
+                     "not a finding", True)]
         return []
 
     def describe(self, params: Mapping[str, float]) -> str:

@@ -44,6 +44,9 @@ _Q_BOUNDS = (0.2, 5.0)  # rear / front element
 _IZ_BOUNDS = (0.6, 1.6)  # identified yaw inertia / the vehicle's (an estimate's spread)
 _YD_BOUNDS = (0.01, 20.0)  # tyre yaw damping 1/tau, 1/s (0.01: none to speak of)
 _MU_BOUNDS = (0.005, 0.8)  # barrier friction as a nuisance (0.005: none to speak of)
+#: identified length and CG-to-front distance / the vehicle's (an estimate's spread: cars of
+#: one mass differ by about 10 % in length, and their CG sits 38-48 % of it behind the front)
+_GEOMETRY_BOUNDS = (0.85, 1.15)
 _CHANNELS = ("ax", "ay", "yaw_rate")
 
 
@@ -71,6 +74,8 @@ class PlanarContactFit:
     yaw_damping_per_s: float = 0.0
     #: the barrier friction the fit used (identified with ``fit_friction``, else the given)
     friction_mu: float = 0.0
+    #: the vehicle the fit used (its geometry identified with ``fit_geometry``)
+    vehicle: PlanarVehicle | None = None
 
 
 def _first_pulse_duration_s(t: NDArray[np.float64], a_res: NDArray[np.float64]) -> float:
@@ -126,6 +131,7 @@ def fit_planar_contact(
     fit_yaw_inertia: bool = False,
     fit_yaw_damping: bool = False,
     fit_friction: bool = False,
+    fit_geometry: bool = False,
 ) -> PlanarContactFit:
     """Fit k, c of :func:`simulate_planar_contact` to measured CG accelerations and yaw rate.
 
@@ -142,6 +148,9 @@ def fit_planar_contact(
     yaw rate decays between the contacts and after them.
     ``fit_friction``: identify a Coulomb friction coefficient too (replacing ``friction_mu``),
     so that a yaw inertia identified with it does not take up the friction's yaw moment.
+    ``fit_geometry``: identify the length and the CG-to-front distance too, each within
+    0.85-1.15 x the vehicle's (for a geometry estimated from the mass: where the corners sit
+    sets the tail slap's timing and each contact's lever arm).
     """
     t = np.asarray(t_s, dtype=np.float64)
     meas = {"ax": np.asarray(ax_mps2, dtype=np.float64),
@@ -169,7 +178,8 @@ def fit_planar_contact(
     )
     # the simulation runs on the record's whole time base, so that the filter sees whole records
     names = [n for n, on in (("rear", fit_rear_ratio), ("iz", fit_yaw_inertia),
-                             ("yd", fit_yaw_damping), ("mu", fit_friction)) if on]
+                             ("yd", fit_yaw_damping), ("mu", fit_friction),
+                             ("len", fit_geometry), ("cgf", fit_geometry)) if on]
 
     def vehicle_of(p: NDArray[np.float64]) -> PlanarVehicle:
         x = dict(zip(names, np.exp(p[2:]), strict=True))
@@ -178,7 +188,10 @@ def fit_planar_contact(
         return dataclasses.replace(
             vehicle, rear_stiffness_ratio=float(x.get("rear", vehicle.rear_stiffness_ratio)),
             yaw_inertia_kgm2=float(x.get("iz", 1.0)) * vehicle.yaw_inertia_kgm2,
-            yaw_damping_per_s=float(x.get("yd", vehicle.yaw_damping_per_s)))
+            yaw_damping_per_s=float(x.get("yd", vehicle.yaw_damping_per_s)),
+            length_m=float(x.get("len", 1.0)) * vehicle.length_m,
+            cg_to_front_m=min(float(x.get("cgf", 1.0)) * vehicle.cg_to_front_m,
+                              float(x.get("len", 1.0)) * vehicle.length_m))
 
     t_sim, i_sel = t, sel
     n_sims = [0]
@@ -212,7 +225,8 @@ def fit_planar_contact(
     extra = ([("rear", _Q_BOUNDS, vehicle.rear_stiffness_ratio)] if fit_rear_ratio else []) + (
         [("iz", _IZ_BOUNDS, 1.0)] if fit_yaw_inertia else []) + (
         [("yd", _YD_BOUNDS, 1.0)] if fit_yaw_damping else []) + (
-        [("mu", _MU_BOUNDS, 0.1)] if fit_friction else [])
+        [("mu", _MU_BOUNDS, 0.1)] if fit_friction else []) + (
+        [("len", _GEOMETRY_BOUNDS, 1.0), ("cgf", _GEOMETRY_BOUNDS, 1.0)] if fit_geometry else [])
     lb = np.log([_K_BOUNDS[0], _C_BOUNDS[0]] + [b[0] for _, b, _ in extra])
     ub = np.log([_K_BOUNDS[1], _C_BOUNDS[1]] + [b[1] for _, b, _ in extra])
     p0 = np.clip(np.log([k0, c0] + [v for _, _, v in extra]), lb + 1e-9, ub - 1e-9)
@@ -248,4 +262,5 @@ def fit_planar_contact(
         yaw_damping_per_s=vehicle_of(sol.x).yaw_damping_per_s,
         friction_mu=(float(np.exp(sol.x[2 + names.index("mu")])) if fit_friction
                      else friction_mu),
+        vehicle=vehicle_of(sol.x),
     )
