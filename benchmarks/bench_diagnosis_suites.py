@@ -1,7 +1,7 @@
 """The randomised oblique and frontal suites of the bench, diagnosed blind.
 
 Run: .venv/bin/python benchmarks/bench_diagnosis_suites.py [--oblique N] [--frontal N]
-     [--seed S] [--json OUT]
+     [--clean N] [--seed S] [--json OUT]
 
 Each case (``crash_pipeline.bench.suites``: oblique barrier tests 20-30 m/s, 15-25 deg,
 900-1800 kg; frontal tests with a rolling resistance after separation in every case; clean
@@ -106,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--oblique", type=int, default=9)
     ap.add_argument("--frontal", type=int, default=8)
+    ap.add_argument("--clean", type=int, default=0)
     ap.add_argument("--seed", type=int, default=7100)
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
@@ -114,6 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.oblique:
             out["oblique"] = run_suite("oblique", suites.oblique_suite(args.oblique, args.seed),
                                        Path(tmp))
+        if args.clean:
+            out["oblique_clean"] = run_suite(
+                "oblique_clean", suites.oblique_clean_suite(args.clean, args.seed), Path(tmp))
         if args.frontal:
             out["frontal"] = run_suite("frontal", suites.frontal_suite(args.frontal, args.seed),
                                        Path(tmp))

@@ -32,6 +32,7 @@ __all__ = [
     "frontal_case",
     "frontal_suite",
     "oblique_case",
+    "oblique_clean_suite",
     "oblique_suite",
     "write_suite",
 ]
@@ -294,6 +295,14 @@ def frontal_case(seed: int, index: int = 0) -> Scenario:
 def oblique_suite(n: int, seed: int) -> list[Scenario]:
     """``n`` randomised oblique barrier tests: 20-30 m/s, 15-25 deg, 900-1800 kg."""
     return [oblique_case(seed, i) for i in range(n)]
+
+
+def oblique_clean_suite(n: int, seed: int) -> list[Scenario]:
+    """``n`` clean oblique tests, the clean case of each of the first ``n`` label blocks of
+    :func:`oblique_suite` ``(., seed)``: what a false-positive rate is measured on."""
+    k = len(OBLIQUE_LABELS)
+    return [oblique_case(seed, b * k + next(i for i in range(k) if _label(
+        OBLIQUE_LABELS, seed, b * k + i, _OBLIQUE_TAG) == "clean")) for b in range(n)]
 
 
 def frontal_suite(n: int, seed: int) -> list[Scenario]:

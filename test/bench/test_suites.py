@@ -114,3 +114,11 @@ def test_sample_bags_regenerate_identically(tmp_path: Path, name: str) -> None:
     for key in ("max_crush_m", "t_max_crush_s", "delta_v_mps", "rebound_speed_mps",
                 "kinematics"):
         assert new[key] == old[key]
+
+
+def test_the_clean_oblique_suite_is_clean_cases_of_the_suite() -> None:
+    cases = suites.oblique_clean_suite(3, 11)
+    assert [c.case["label"] for c in cases] == ["clean"] * 3
+    assert len({c.test_id for c in cases}) == 3
+    for c in cases:     # each is the suite's own case of that index
+        assert c == suites.oblique_case(11, c.case["index"])

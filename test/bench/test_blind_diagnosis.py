@@ -1,0 +1,95 @@
+"""A small part of the blind suites (benchmarks/bench_diagnosis_suites.py), in CI.
+
+Each case is a randomised bench test written as a bag whose truth sidecar is deleted before
+the analysis, so the diagnosis sees only what a user's bag holds; the assertions compare with
+the scenario that built it. The cases are the ones that decide the honesty rules of the planar
+diagnosis: a clean test whose geometry is not stated (its misfit must not pass for a lever arm
+or a friction), a drag that must not pass for a sensor bias, and found physics that must stay
+found.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from crash_pipeline.bench import suites
+from crash_pipeline.bench.export import truth_path
+from crash_pipeline.core import effects as fx
+from crash_pipeline.workflow.analyze import analyze_test
+
+#: (suite, seed, index): the label is the scenario's
+CASES = {
+    "clean, no geometry stated": ("oblique", 7600, 5),
+    "clean with a drag, no geometry stated": ("oblique", 7500, 4),
+    "rolling resistance": ("oblique", 7100, 2),
+    "barrier friction": ("oblique", 7100, 6),
+    "frontal bias": ("frontal", 7100, 6),
+    "frontal clean": ("frontal", 7100, 15),
+}
+
+
+@pytest.fixture(scope="module")
+def diagnosed(tmp_path_factory) -> dict[str, tuple]:
+    out = {}
+    for name, (suite, seed, index) in CASES.items():
+        make = suites.oblique_case if suite == "oblique" else suites.frontal_case
+        sc = make(seed, index)
+        bag = suites.write_suite([sc], Path(tmp_path_factory.mktemp("blind")))[0]
+        truth_path(bag).unlink()                 # the diagnosis must never need the truth
+        out[name] = (sc, analyze_test(bag).report)
+    return out
+
+
+def _crash_phase(report: dict) -> list[str]:
+    """Selected effects other than the background physics every suite case may carry."""
+    return [e for e in report["diagnosis"]["selected"]
+            if e not in ("rolling_resistance", "soft_onset")]
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_no_selection_fits_worse_and_no_sensor_is_blamed_for_the_car(diagnosed, name):
+    sc, rep = diagnosed[name]
+    d = rep["diagnosis"]
+    assert d["after"]["rmse_accel_g"] <= d["before"]["rmse_accel_g"] + 1e-12
+    label = sc.case["label"]
+    if label == "clean" or not fx.effect(label).is_sensor_effect:
+        assert not any(fx.effect(e).is_sensor_effect for e in d["selected"]), d["selected"]
+
+
+@pytest.mark.parametrize("name", ["clean, no geometry stated",
+                                  "clean with a drag, no geometry stated", "frontal clean"])
+def test_a_clean_test_selects_no_crash_phase_or_sensor_effect(diagnosed, name):
+    sc, rep = diagnosed[name]
+    assert sc.case["label"] == "clean"
+    assert _crash_phase(rep) == []
+    assert rep["diagnosis"]["baseline"] == ("planar_contact" if sc.model == "planar"
+                                            else "kelvin")
+
+
+def test_a_drag_after_the_crash_is_named_as_a_drag(diagnosed):
+    _, rep = diagnosed["rolling resistance"]
+    assert "rolling_resistance" in rep["diagnosis"]["selected"]
+    assert _crash_phase(rep) == []
+    assert "corrected_kinematics" not in rep["diagnosis"]
+
+
+def test_barrier_friction_is_found_first_near_its_truth(diagnosed):
+    sc, rep = diagnosed["barrier friction"]
+    d = rep["diagnosis"]
+    assert _crash_phase(rep)[0] == "barrier_friction"
+    mu = d["final_model"]["params"]["barrier_friction.mu"]
+    assert mu == pytest.approx(sc.effects["barrier_friction"]["mu"], rel=0.25)
+    assert d["after"]["rmse_accel_g"] < 0.5 * d["before"]["rmse_accel_g"]
+
+
+def test_a_frontal_bias_is_found_and_its_kinematics_corrected(diagnosed):
+    sc, rep = diagnosed["frontal bias"]
+    d = rep["diagnosis"]
+    assert _crash_phase(rep)[0] == "accel_bias"
+    assert "rolling_resistance" in d["selected"]          # the drag stays beside it
+    assert d["corrected_kinematics"]["corrected_for"] == ["accel_bias"]
+    # the corrected impact speed is the scenario's (the bias drifts the record's)
+    assert d["corrected_kinematics"]["impact_speed_mps"] == pytest.approx(sc.speed_mps,
+                                                                          abs=0.05)
