@@ -37,10 +37,17 @@ from crash_pipeline.workflow.analyze import analyze_test
 ENVIRONMENT = "environment"
 
 
-def _score(label: str, selected: list[str], background: list[str]) -> tuple[bool, bool, bool]:
+def _score(label: str, selected: list[str], background: list[str],
+           fitted: dict[str, float] | None = None, truth: dict | None = None
+           ) -> tuple[bool, bool, bool]:
     """(top-1 right, false positive, a sensor blamed) for one case. The truth's background
-    physics (a drag, a soft onset) may be found; it is neither a hit nor an error."""
+    physics (a drag, a soft onset) may be found; it is neither a hit nor an error. A clock
+    offset counts only with the truth's sign (an early clock named late is no hit)."""
     crash = [e for e in selected if fx.effect(e).kind != ENVIRONMENT and e not in background]
+    if label == "time_offset" and crash and crash[0] == label and fitted and truth:
+        true_s = truth["effects"]["time_offset"]["offset_s"]
+        if fitted.get("time_offset.offset_s", 0.0) * true_s <= 0.0:
+            return False, False, False
     blamed = any(fx.effect(e).is_sensor_effect for e in crash) and (
         label == "clean" or not fx.effect(label).is_sensor_effect)
     if label == "clean":
@@ -64,7 +71,8 @@ def run_suite(name: str, cases, out: Path) -> dict:
             print(f"  {bag.name:28s} {label:20s} REFUSED: {err}", flush=True)
             continue
         d = rep["diagnosis"]
-        top1, fp, blamed = _score(label, d["selected"], truth["case"].get("background", []))
+        top1, fp, blamed = _score(label, d["selected"], truth["case"].get("background", []),
+                                  d["final_model"].get("params"), truth)
         row = {"test": bag.name, "label": label, "selected": d["selected"],
                "baseline": d["baseline"], "top1": top1, "false_positive": fp,
                "sensor_blamed": blamed,

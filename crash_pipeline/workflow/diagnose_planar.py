@@ -99,10 +99,11 @@ def planar_diagnosis_data(test: CrashTest, cfg: AnalysisConfig, contact_time_s: 
     corners = bool({"vehicle_length_m", "cg_to_front_m"} & set(geo.estimated))
     if inertia or corners:
         # what was estimated is identified with a barrier friction beside it (else the inertia
-        # takes up the friction's yaw moment), then the frictionless baseline on that car: an
-        # estimated geometry left as it is leaves a misfit that catalogue effects take up
+        # takes up the friction's yaw moment) and, for the corners, a sensor offset (else they
+        # take up a sensor off its stated place), then the frictionless baseline on that car:
+        # an estimated geometry left as it is leaves a misfit that catalogue effects take up
         car = identify(vehicle, fit_rear_ratio=True, fit_yaw_inertia=inertia,
-                       fit_friction=True, fit_geometry=corners)
+                       fit_friction=True, fit_geometry=corners, fit_sensor_offset=corners)
         vehicle = dataclasses.replace(car.vehicle, yaw_damping_per_s=vehicle.yaw_damping_per_s)
     fit = identify(vehicle, fit_rear_ratio=True)
     notes = [f"The baseline's rear-corner element is {fit.rear_stiffness_ratio:.2f} x the "

@@ -22,6 +22,7 @@ from crash_pipeline.workflow.analyze import analyze_test
 #: (suite, seed, index): the label is the scenario's
 CASES = {
     "clean, no geometry stated": ("oblique", 7600, 5),
+    "clean, no geometry stated, 2": ("oblique", 7609, 2),
     "clean with a drag, no geometry stated": ("oblique", 7500, 4),
     "rolling resistance": ("oblique", 7100, 2),
     "barrier friction": ("oblique", 7100, 6),
@@ -58,7 +59,7 @@ def test_no_selection_fits_worse_and_no_sensor_is_blamed_for_the_car(diagnosed, 
         assert not any(fx.effect(e).is_sensor_effect for e in d["selected"]), d["selected"]
 
 
-@pytest.mark.parametrize("name", ["clean, no geometry stated",
+@pytest.mark.parametrize("name", ["clean, no geometry stated", "clean, no geometry stated, 2",
                                   "clean with a drag, no geometry stated", "frontal clean"])
 def test_a_clean_test_selects_no_crash_phase_or_sensor_effect(diagnosed, name):
     sc, rep = diagnosed[name]

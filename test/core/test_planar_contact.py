@@ -292,3 +292,30 @@ def test_identification_recovers_the_corner_positions_of_an_estimated_geometry()
     assert fit.rmse["ay"] < 0.5 * fixed.rmse["ay"]
     # without the option the geometry stays the stated one
     assert fixed.vehicle.length_m == VEH.length_m
+
+
+def test_an_identified_geometry_does_not_take_up_a_sensor_off_its_place() -> None:
+    # the record's accelerometer sits 25 cm behind and 10 cm left of the stated CG, and the
+    # car is longer than estimated: with a sensor offset beside them, the corners come out
+    # right and so does the offset
+    true = PlanarVehicle(893.0, VEH.yaw_inertia_kgm2, 1.08 * VEH.length_m, VEH.width_m,
+                         1.06 * VEH.cg_to_front_m, rear_stiffness_ratio=0.6)
+    t = np.arange(-0.01, 0.3, 5e-4)
+    clean = simulate_planar_contact(true, V0, ANGLE, 8.0e5, 6000.0, t,
+                                    sensor_position_m=(-0.25, 0.10))
+    rng = np.random.default_rng(9)
+    noisy = [clean.ax_sensor_mps2 + rng.normal(0.0, 3.0, t.size),
+             clean.ay_sensor_mps2 + rng.normal(0.0, 3.0, t.size),
+             clean.yaw_rate_radps + rng.normal(0.0, 0.03, t.size)]
+    both = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
+                              fit_rear_ratio=True, fit_geometry=True, fit_sensor_offset=True)
+    assert both.vehicle.length_m == pytest.approx(true.length_m, rel=0.04)
+    assert both.vehicle.cg_to_front_m == pytest.approx(true.cg_to_front_m, rel=0.03)
+    # without the offset the corners take it up (the length went to its 15 % bound)
+    geometry_only = fit_planar_contact(VEH, V0, ANGLE, t, *noisy, window_s=(0.0, 0.3),
+                                       fit_rear_ratio=True, fit_geometry=True)
+    assert abs(geometry_only.vehicle.length_m / true.length_m - 1.0) > 0.08
+    assert both.rmse["ax"] < 0.7 * geometry_only.rmse["ax"]
+    with pytest.raises(Exception, match="fit_sensor_offset"):
+        fit_planar_contact(VEH, V0, ANGLE, t, noisy[0], noisy[1], window_s=(0.0, 0.3),
+                           fit_sensor_offset=True)

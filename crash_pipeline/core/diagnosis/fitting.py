@@ -64,7 +64,12 @@ def unpack(q: np.ndarray, specs, k0: float, c_ref: float, mass: float):
 
 def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, c0: float, *,
                   starts: Sequence[Mapping[str, float]] | None = None, max_nfev: int = 60,
-                  context: Sequence[str] = ()) -> CandidateFit:
+                  context: Sequence[str] = (), refit_screen: bool = False) -> CandidateFit:
+    """Fit the baseline element and the effects ``names`` (on top of ``context``) from
+    ``starts``. ``refit_screen``: on a screened problem, each start's (k, c) first follows its
+    effect values (a few evaluations) before the starts are compared: an effect that takes
+    force away (a soft onset) fits worse than none at the reference (k, c) and far better
+    once they follow it."""
     t_start = time.perf_counter()
     data = p.data
     k_sc = k_ref(data, k0)
@@ -94,10 +99,19 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
         own = {s.name: s.neutral for nm, s in specs if nm in names}
         q_starts.append(q_start({**start_list[0], **own}))
         costs = []
-        for q0 in q_starts:
+        for i, q0 in enumerate(q_starts):
+            if refit_screen and i < len(q_starts) - 1:
+                def kc(x, q0=q0):
+                    return fun(np.concatenate([x, q0[2:]]))
+                short = least_squares(kc, q0[:2], bounds=(lo[:2], hi[:2]), method="trf",
+                                      x_scale="jac", diff_step=1e-4, max_nfev=6)
+                nfev += short.nfev
+                q_starts[i] = q0 = np.concatenate([short.x, q0[2:]])
+                costs.append(2.0 * float(short.cost))
+                continue
             r = fun(q0)
             costs.append(float(r @ r))
-        nfev += len(q_starts)
+            nfev += 1
         q_starts = [q_starts[int(np.argmin(costs))]]
     max_nfev = min(max_nfev, p.max_nfev)
     best = None

@@ -114,8 +114,11 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
         effect = fx.effect(nm)
         carried = {s: v for e in context for s, v in ref.params[e].items()}
         starts = [carried | st for st in (effect.starts(scale, ring) or [{}])]
+        # vehicle physics has the benefit of the doubt: its starts are screened with the
+        # element following them, a sensor effect's at the reference (docs/decisions.md)
         f = fit_candidate(p, noise, (nm,), ref.k_n_per_m, ref.c_ns_per_m, starts=starts,
-                          max_nfev=effect.max_nfev, context=context)
+                          max_nfev=effect.max_nfev, context=context,
+                          refit_screen=not effect.is_sensor_effect)
         information_criterion(f, ref, noise)
         check(p, noise, f, ref, min_effect_sigma)
         f.rms_accel_g = event_rms_g(p, p.model60(f.k_n_per_m, f.c_ns_per_m, f.params))

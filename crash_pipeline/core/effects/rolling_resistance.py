@@ -12,8 +12,11 @@ from collections.abc import Mapping
 
 from crash_pipeline.core.effects.base import ENVIRONMENT, Effect, ParamSpec, TestScale
 
-#: upper bound: about 0.8 g, a locked-wheel stop on dry asphalt
+#: upper bound after separation: about 0.8 g, a locked-wheel stop on dry asphalt
 MAX_DECEL_MPS2 = 8.0
+#: upper bound before contact, 0.1 g: a test car runs into the barrier at its test speed,
+#: towed or rolling free (rolling resistance and air drag are 0.01-0.03 g); it does not brake
+MAX_APPROACH_DECEL_MPS2 = 0.98
 
 
 class RollingResistance(Effect):
@@ -29,7 +32,7 @@ class RollingResistance(Effect):
     baselines = ("kelvin", "planar_contact")
 
     def specs(self, s: TestScale) -> tuple[ParamSpec, ...]:
-        return (ParamSpec("before_mps2", 0.0, MAX_DECEL_MPS2, 0.1, 0.0, "m/s^2", 0.2),
+        return (ParamSpec("before_mps2", 0.0, MAX_APPROACH_DECEL_MPS2, 0.1, 0.0, "m/s^2", 0.2),
                 ParamSpec("after_mps2", 0.0, MAX_DECEL_MPS2, 0.3, 0.0, "m/s^2", 0.2))
 
     def starts(self, s: TestScale, ring_hz: float) -> list[dict[str, float]]:

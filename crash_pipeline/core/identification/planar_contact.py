@@ -47,6 +47,9 @@ _MU_BOUNDS = (0.005, 0.8)  # barrier friction as a nuisance (0.005: none to spea
 #: identified length and CG-to-front distance / the vehicle's (an estimate's spread: cars of
 #: one mass differ by about 10 % in length, and their CG sits 38-48 % of it behind the front)
 _GEOMETRY_BOUNDS = (0.85, 1.15)
+_OFFSET_BOUNDS_M = (-0.6, 0.6)  # sensor offset from its stated place (a nuisance)
+#: parameters searched in linear, not log, space (they change sign)
+_LINEAR = ("sx", "sy")
 _CHANNELS = ("ax", "ay", "yaw_rate")
 
 
@@ -132,6 +135,7 @@ def fit_planar_contact(
     fit_yaw_damping: bool = False,
     fit_friction: bool = False,
     fit_geometry: bool = False,
+    fit_sensor_offset: bool = False,
 ) -> PlanarContactFit:
     """Fit k, c of :func:`simulate_planar_contact` to measured CG accelerations and yaw rate.
 
@@ -151,6 +155,9 @@ def fit_planar_contact(
     ``fit_geometry``: identify the length and the CG-to-front distance too, each within
     0.85-1.15 x the vehicle's (for a geometry estimated from the mass: where the corners sit
     sets the tail slap's timing and each contact's lever arm).
+    ``fit_sensor_offset``: a sensor offset (dx, dy) too, read with the measured yaw rate
+    (a_x - r' dy - r^2 dx, a_y + r' dx - r^2 dy; needs ``yaw_rate_radps``), so that an
+    identified geometry does not take up a sensor that is off its stated place.
     """
     t = np.asarray(t_s, dtype=np.float64)
     meas = {"ax": np.asarray(ax_mps2, dtype=np.float64),
@@ -179,10 +186,20 @@ def fit_planar_contact(
     # the simulation runs on the record's whole time base, so that the filter sees whole records
     names = [n for n, on in (("rear", fit_rear_ratio), ("iz", fit_yaw_inertia),
                              ("yd", fit_yaw_damping), ("mu", fit_friction),
-                             ("len", fit_geometry), ("cgf", fit_geometry)) if on]
+                             ("len", fit_geometry), ("cgf", fit_geometry),
+                             ("sx", fit_sensor_offset), ("sy", fit_sensor_offset)) if on]
+    if fit_sensor_offset and "yaw_rate" not in meas:
+        raise CrashInputError("fit_planar_contact.fit_sensor_offset", "needs the yaw rate")
+    if fit_sensor_offset:
+        r_meas = meas["yaw_rate"]
+        rd_meas = np.gradient(r_meas, t)
+
+    def extras(p: NDArray[np.float64]) -> dict[str, float]:
+        return {n: float(v if n in _LINEAR else np.exp(v)) for n, v in zip(names, p[2:],
+                                                                           strict=True)}
 
     def vehicle_of(p: NDArray[np.float64]) -> PlanarVehicle:
-        x = dict(zip(names, np.exp(p[2:]), strict=True))
+        x = extras(p)
         if not x:
             return vehicle
         return dataclasses.replace(
@@ -205,6 +222,10 @@ def fit_planar_contact(
             friction_mu=mu, force_law_factory=force_law_factory,
         )
         ax, ay = sim.ax_cg_mps2, sim.ay_cg_mps2
+        if fit_sensor_offset:
+            x = extras(p)
+            ax = ax - rd_meas * x["sy"] - r_meas * r_meas * x["sx"]
+            ay = ay + rd_meas * x["sx"] - r_meas * r_meas * x["sy"]
         if filter is not None:
             ax, ay = filter(ax), filter(ay)
         return {"ax": ax, "ay": ay, "yaw_rate": sim.yaw_rate_radps}, sim
@@ -226,10 +247,18 @@ def fit_planar_contact(
         [("iz", _IZ_BOUNDS, 1.0)] if fit_yaw_inertia else []) + (
         [("yd", _YD_BOUNDS, 1.0)] if fit_yaw_damping else []) + (
         [("mu", _MU_BOUNDS, 0.1)] if fit_friction else []) + (
-        [("len", _GEOMETRY_BOUNDS, 1.0), ("cgf", _GEOMETRY_BOUNDS, 1.0)] if fit_geometry else [])
-    lb = np.log([_K_BOUNDS[0], _C_BOUNDS[0]] + [b[0] for _, b, _ in extra])
-    ub = np.log([_K_BOUNDS[1], _C_BOUNDS[1]] + [b[1] for _, b, _ in extra])
-    p0 = np.clip(np.log([k0, c0] + [v for _, _, v in extra]), lb + 1e-9, ub - 1e-9)
+        [("len", _GEOMETRY_BOUNDS, 1.0), ("cgf", _GEOMETRY_BOUNDS, 1.0)] if fit_geometry else []
+    ) + ([("sx", _OFFSET_BOUNDS_M, 0.0), ("sy", _OFFSET_BOUNDS_M, 0.0)] if fit_sensor_offset
+         else [])
+
+    def to_search(values: list[float], which: list[str]) -> NDArray[np.float64]:
+        return np.array([v if n in _LINEAR else math.log(v) for n, v in zip(which, values,
+                                                                            strict=True)])
+
+    which = ["k", "c"] + [n for n, _, _ in extra]
+    lb = to_search([_K_BOUNDS[0], _C_BOUNDS[0]] + [b[0] for _, b, _ in extra], which)
+    ub = to_search([_K_BOUNDS[1], _C_BOUNDS[1]] + [b[1] for _, b, _ in extra], which)
+    p0 = np.clip(to_search([k0, c0] + [v for _, _, v in extra], which), lb + 1e-9, ub - 1e-9)
     rmse_start, _ = rmse_of(p0)
     sol = least_squares(
         residuals, p0, bounds=(lb, ub), method="trf", x_scale=1.0, diff_step=1e-4,
