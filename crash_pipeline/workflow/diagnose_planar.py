@@ -29,7 +29,10 @@ from crash_pipeline.core.diagnosis.planar import (
     simulate_planar,
 )
 from crash_pipeline.core.frames import OBLIQUE_ANGLE_DEG, integrate_planar
-from crash_pipeline.core.identification.planar_contact import fit_planar_contact
+from crash_pipeline.core.identification.planar_contact import (
+    GEOMETRY_BOUNDS,
+    fit_planar_contact,
+)
 from crash_pipeline.core.metrics import Comparison, compare
 from crash_pipeline.core.models.planar_contact import PlanarVehicle
 from crash_pipeline.core.record import CrashTest
@@ -114,11 +117,19 @@ def planar_diagnosis_data(test: CrashTest, cfg: AnalysisConfig, contact_time_s: 
                      f"(with a barrier friction beside it; the mass-based estimate, "
                      f"{estimate.yaw_inertia_kgm2:.0f} kg m^2, was its start).")
     if corners:
+        factors = (vehicle.length_m / estimate.length_m,
+                   vehicle.cg_to_front_m / estimate.cg_to_front_m)
+        lo, hi = GEOMETRY_BOUNDS
+        bound = any(f > 0.995 * hi or f < 1.005 * lo for f in factors)
         notes.append(f"Corner positions identified from the record: length "
                      f"{vehicle.length_m:.2f} m, CG {vehicle.cg_to_front_m:.2f} m behind the "
-                     f"front (with a barrier friction beside them; the mass-based estimates, "
-                     f"{estimate.length_m:.2f} m and {estimate.cg_to_front_m:.2f} m, were their "
-                     "start).")
+                     f"front (with a barrier friction and a sensor offset beside them; the "
+                     f"mass-based estimates, {estimate.length_m:.2f} m and "
+                     f"{estimate.cg_to_front_m:.2f} m, were their start)."
+                     + (f" At least one is at the {hi - 1:.0%} bound of its search: the record "
+                        "asks for more than a change of geometry gives, so read it as standing "
+                        "in for what the two-corner car lacks (a side contact, plastic "
+                        "unloading), not as the car's size." if bound else ""))
     vehicle = dataclasses.replace(vehicle, rear_stiffness_ratio=fit.rear_stiffness_ratio,
                                   yaw_inertia_kgm2=fit.yaw_inertia_kgm2)
     sim = fit.simulation

@@ -46,7 +46,7 @@ _YD_BOUNDS = (0.01, 20.0)  # tyre yaw damping 1/tau, 1/s (0.01: none to speak of
 _MU_BOUNDS = (0.005, 0.8)  # barrier friction as a nuisance (0.005: none to speak of)
 #: identified length and CG-to-front distance / the vehicle's (an estimate's spread: cars of
 #: one mass differ by about 10 % in length, and their CG sits 38-48 % of it behind the front)
-_GEOMETRY_BOUNDS = (0.85, 1.15)
+GEOMETRY_BOUNDS = (0.85, 1.15)
 _OFFSET_BOUNDS_M = (-0.6, 0.6)  # sensor offset from its stated place (a nuisance)
 #: parameters searched in linear, not log, space (they change sign)
 _LINEAR = ("sx", "sy")
@@ -247,7 +247,7 @@ def fit_planar_contact(
         [("iz", _IZ_BOUNDS, 1.0)] if fit_yaw_inertia else []) + (
         [("yd", _YD_BOUNDS, 1.0)] if fit_yaw_damping else []) + (
         [("mu", _MU_BOUNDS, 0.1)] if fit_friction else []) + (
-        [("len", _GEOMETRY_BOUNDS, 1.0), ("cgf", _GEOMETRY_BOUNDS, 1.0)] if fit_geometry else []
+        [("len", GEOMETRY_BOUNDS, 1.0), ("cgf", GEOMETRY_BOUNDS, 1.0)] if fit_geometry else []
     ) + ([("sx", _OFFSET_BOUNDS_M, 0.0), ("sy", _OFFSET_BOUNDS_M, 0.0)] if fit_sensor_offset
          else [])
 
