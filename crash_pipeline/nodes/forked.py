@@ -59,14 +59,22 @@ def _foreign_threads() -> int:
     return native - 1 - (2 if _lttng_loaded() else 0)
 
 
+#: what was found: a library, once loaded, stays (only a miss is looked up again: rclpy may
+#: load it later)
+_found: dict[str, object] = {}
+
+
 def _lttng_library() -> str | None:
     """The path of the LTTng-UST library loaded in this process (Linux), or None."""
+    if "path" in _found:
+        return _found["path"]  # type: ignore[return-value]
     try:
         with open("/proc/self/maps") as maps:
             for line in maps:
                 path = line.rsplit(None, 1)[-1]
                 if "/liblttng-ust-" in path and "tracepoint" not in path \
                         or path.endswith("/liblttng-ust.so.0") or "/liblttng-ust.so." in path:
+                    _found["path"] = path
                     return path
     except OSError:
         pass
@@ -84,14 +92,17 @@ def _lttng() -> tuple | None:
     path = _lttng_library()
     if path is None:
         return None
-    lib = ctypes.CDLL(path)
-    for prefix in ("ust_", "lttng_ust_"):  # LTTng-UST < 2.13, >= 2.13
-        try:
-            return tuple(getattr(lib, f"{prefix}{hook}")
-                         for hook in ("before_fork", "after_fork_parent", "after_fork_child"))
-        except AttributeError:
-            continue
-    return None
+    if "hooks" not in _found:
+        lib = ctypes.CDLL(path)
+        _found["hooks"] = None
+        for prefix in ("ust_", "lttng_ust_"):  # LTTng-UST < 2.13, >= 2.13
+            try:
+                _found["hooks"] = tuple(getattr(lib, f"{prefix}{hook}") for hook in (
+                    "before_fork", "after_fork_parent", "after_fork_child"))
+                break
+            except AttributeError:
+                continue
+    return _found["hooks"]  # type: ignore[return-value]
 
 
 def preload(modules: Iterable[str]) -> None:
