@@ -99,7 +99,8 @@ def planar_diagnosis_data(test: CrashTest, cfg: AnalysisConfig, contact_time_s: 
 
     estimate = vehicle
     inertia = "yaw_inertia_kgm2" in geo.estimated
-    corners = bool({"vehicle_length_m", "cg_to_front_m"} & set(geo.estimated))
+    # both estimated: a stated length or CG position is the user's, not refitted
+    corners = {"vehicle_length_m", "cg_to_front_m"} <= set(geo.estimated)
     if inertia or corners:
         # what was estimated is identified with a barrier friction beside it (else the inertia
         # takes up the friction's yaw moment) and, for the corners, a sensor offset (else they
