@@ -347,10 +347,15 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                 # keep this participant until the nodes are gone: peers that vanish first can
                 # delay their shutdown
                 run.children.wait_all(30.0)
+            children_gone = time.perf_counter()
+            # the offline work ends before this process's DDS teardown: one teardown that ran
+            # while it computed blocked in a publisher's destroy for 30 s
+            offline.join()
         finally:
+            t_down = time.perf_counter()
             _teardown(node if container is None else None, container)
-        marks["nodes_gone"] = time.perf_counter()
-        offline.join()
+        # the shutdown is the nodes' and this participant's, not the wait for the offline work
+        marks["nodes_gone"] = children_gone + (time.perf_counter() - t_down)
         report = _merge(deferred["report"], summary, COMPOSED if run.composed else MULTI_PROCESS)
         if run.plots:
             from crash_pipeline.report.html import write_html
