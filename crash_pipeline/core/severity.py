@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from crash_pipeline.core.butterworth import butter2, filtfilt
 from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.models._inputs import as_time
 from crash_pipeline.core.units import KMH_PER_MPS, STANDARD_GRAVITY_MPS2
@@ -188,14 +189,9 @@ def _filter_2010(x: np.ndarray, fs: float, cutoff_hz: float) -> np.ndarray:
     if not 0.0 < cutoff_hz < fs / 2.0:
         raise CrashInputError("asi", f"the {cutoff_hz:g} Hz filter needs a sample rate above "
                                      f"{2 * cutoff_hz:g} Hz, got {fs:g}")
-    # imported where used: scipy.signal costs a process ~1.5 s, and the report module that
-    # imports this one is on the replay's start-up path
-    from scipy.signal import butter, sosfiltfilt
-
-    sos = butter(2, cutoff_hz, btype="low", fs=fs, output="sos")
     pad = int(round(ASI_PAD_S * fs))
     padded = np.concatenate((np.zeros(pad), x, np.zeros(pad)))
-    return sosfiltfilt(sos, padded, padtype=None)[pad: pad + x.size]
+    return filtfilt(*butter2(cutoff_hz, fs, "low"), padded, padlen=0)[pad: pad + x.size]
 
 
 def asi(t_s: ArrayLike, ax: ArrayLike, ay: ArrayLike, az: ArrayLike | None = None, *,

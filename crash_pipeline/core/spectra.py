@@ -24,8 +24,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import detrend as _detrend
-from scipy.signal import get_window
 
 __all__ = ["amplitude_spectrum"]
 
@@ -71,8 +69,17 @@ def amplitude_spectrum(
     if n < 2:
         raise ValueError(f"analysed segment has {n} samples; need at least 2")
     if detrend is not None:
+        from scipy.signal import detrend as _detrend
+
         seg = _detrend(seg, type=detrend)
-    w = np.ones(n) if window is None else get_window(window, n, fftbins=True)
+    if window is None:
+        w = np.ones(n)
+    else:
+        # imported where used: scipy.signal costs a process ~0.4 s (it imports scipy.stats),
+        # and the diagnosis node imports the plots module that imports this one
+        from scipy.signal import get_window
+
+        w = get_window(window, n, fftbins=True)
     n_fft = n if nfft is None else int(nfft)
     if n_fft < n:
         raise ValueError(f"nfft={n_fft} shorter than the segment ({n} samples)")

@@ -69,15 +69,16 @@ PARAMETERS = (
 )
 
 
-#: what the diagnosis of the record imports (DiagnosisNode.diagnosis)
-DIAGNOSIS_STACK = ("crash_pipeline.workflow.diagnose", "crash_pipeline.report.figure_data",
-                   "crash_pipeline.report.plots")
+#: what the diagnosis of the record imports (DiagnosisNode.diagnosis); the figures' data only
+#: when they are asked for
+DIAGNOSIS_STACK = ("crash_pipeline.workflow.diagnose",)
+FIGURE_DATA_STACK = ("crash_pipeline.report.figure_data", "crash_pipeline.report.plots")
 
 
-def _import_diagnosis_stack() -> None:
+def _import_diagnosis_stack(figures: bool) -> None:
     import importlib
 
-    for module in DIAGNOSIS_STACK:
+    for module in DIAGNOSIS_STACK + (FIGURE_DATA_STACK if figures else ()):
         importlib.import_module(module)
 
 
@@ -124,11 +125,12 @@ class DiagnosisNode(PipelineNode):
         self.sum_pub = self.output(Summary, "summary")
         if self.diagnose:
             self.subscribe_batches(SampleBatch, "raw", self.on_raw)
-            # the diagnosis stack (scipy.optimize, .ndimage, .signal: 1-2 s of imports) loads
-            # now, before the node is ready: after the last batch it would lengthen the
-            # summary, and on a thread while the batches stream it held the interpreter lock
-            # against them (batch latency p99 at --rate 1: 120 -> 310 ms)
-            _import_diagnosis_stack()
+            # the diagnosis stack (scipy.optimize, .ndimage: ~0.1 s of imports since it no
+            # longer needs scipy.signal, 0.4 s more) loads now, before the node is ready:
+            # after the last batch it would lengthen the summary, and on a thread while the
+            # batches stream it held the interpreter lock against them (batch latency p99 at
+            # --rate 1: 120 -> 310 ms)
+            _import_diagnosis_stack(bool(self.figure_data_path))
         self.subscribe_batches(Kinematics, "kinematics", lambda m: self.on_msg("kinematics", m))
         self.subscribe_batches(ModelState, "model", lambda m: self.on_msg("model", m))
 

@@ -35,3 +35,21 @@ def test_node_imports_only_what_it_uses(module: str) -> None:
                          check=True, timeout=120).stdout
     extra = set(json.loads(out.strip().splitlines()[-1])) - set(ALLOWED[module])
     assert not extra, f"{module} imports {sorted(extra)} at start-up"
+
+
+#: what the diagnosis node loads before it reports ready (DIAGNOSIS_STACK, FIGURE_DATA_STACK):
+#: on the critical path of every run's start-up, so scipy.signal (0.4 s, it brings scipy.stats)
+#: and matplotlib stay out of it
+STACK_FORBIDDEN = ("scipy.signal", "scipy.stats", "matplotlib")
+
+
+def test_diagnosis_stack_imports_no_scipy_signal() -> None:
+    from crash_pipeline.nodes.diagnosis_node import DIAGNOSIS_STACK, FIGURE_DATA_STACK
+
+    stack = [*DIAGNOSIS_STACK, *FIGURE_DATA_STACK]
+    code = (f"import sys, json, importlib; [importlib.import_module(m) for m in {stack!r}]; "
+            f"print(json.dumps([m for m in {list(STACK_FORBIDDEN)!r} if m in sys.modules]))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120).stdout
+    loaded = json.loads(out.strip().splitlines()[-1])
+    assert not loaded, f"the diagnosis stack imports {loaded}"

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 from scipy.ndimage import uniform_filter1d
-from scipy.signal import butter, sosfiltfilt
 
+from crash_pipeline.core.butterworth import butter2, filtfilt
 from crash_pipeline.core.diagnosis.data import Noise
 from crash_pipeline.core.diagnosis.problem import FitProblem
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
@@ -23,8 +23,7 @@ def estimate_noise(p: FitProblem, baseline_m60: np.ndarray, baseline_m180: np.nd
     in the crash at most ``crash_cap`` times its median over the pulse (None: uncapped)."""
     t, fs = p.t, p.fs
     r60 = p.a60 - baseline_m60
-    sos = butter(2, band_hz, btype="highpass", fs=fs, output="sos")
-    hp = sosfiltfilt(sos, r60)
+    hp = filtfilt(*butter2(band_hz, fs, "high"), r60)
     win = max(3, int(round(0.02 * fs)))
     local = np.sqrt(uniform_filter1d(hp * hp, win, mode="nearest"))
     cfc_band = 100.0 if p.data.comparison_cfc == 60 else 5.0 / 3.0 * p.data.comparison_cfc
