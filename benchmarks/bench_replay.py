@@ -1,7 +1,7 @@
 """The node pipeline's speed on the sample pole test (SYNTHETIC).
 
-Every replay runs in a fresh process, as ``crash-pipeline replay`` does (interpreter start,
-imports, the run, exit): its wall time is what a user waits for. Per batch size and mode (one
+Every replay runs in a fresh process as the ``crash-pipeline replay`` executable (interpreter
+start, imports, the run, exit): its wall time is what a user waits for. Per batch size and mode (one
 process per node, the default, and ``--composed``: the nodes on one executor in the replay's
 process), the median of ``--runs`` replays (default 1; modes and trees alternate, so that a
 change of the machine's load hits all) of: the wall time over the record's duration (goal
@@ -45,7 +45,10 @@ COLUMNS = ("wall_s", "wall/record", "startup_s", "streaming_s", "samples_per_s_p
            "summary_s", "shutdown_s", "total_s")
 PACED = ("batch_latency_ms_p50", "batch_latency_ms_p99", "late_batches")
 
-#: one replay in this (fresh) process; prints its timings and the recorded sample count
+#: one replay as a user runs it: the ``crash-pipeline`` executable's own entry point
+COMMAND = "import sys; from crash_pipeline.cli import console_main; sys.exit(console_main())"
+#: one replay through the Python API (for what the command has no option for: the composed
+#: executor kind, the flow-control window); prints its timings and the recorded sample count
 REPLAY = """
 import json, sys
 from crash_pipeline.nodes import container
@@ -58,13 +61,6 @@ _, report = run_replay(a.pop("bag"), out=out, plots=False, progress=False, **a)
 got = read_results(out)["/crash_pipeline/kinematics"]
 print(json.dumps(dict(report["pipeline"]["timings"], recorded=sum(len(m.t_s) for m in got))))
 """
-ANALYZE = """
-import sys
-from crash_pipeline.workflow.analyze import analyze_bag
-analyze_bag(sys.argv[1], out=sys.argv[2], plots=False)
-"""
-
-
 def _fresh(code: str, args: list[str], tree: Path | None) -> tuple[float, str]:
     """Run ``code`` in a fresh interpreter (``tree``: with that checkout first on the path);
     returns its wall time and its last output line."""
@@ -92,6 +88,21 @@ def _fresh(code: str, args: list[str], tree: Path | None) -> tuple[float, str]:
         return math.nan, ""
     lines = done.stdout.strip().splitlines()
     return wall, lines[-1] if lines else ""
+
+
+def _command(spec: dict, tree: Path | None) -> tuple[float, dict | None]:
+    """``crash-pipeline replay`` in a fresh process (its wall time), then its report's
+    timings and the recorded sample count, read here (not timed)."""
+    from crash_pipeline.io.results_mcap import read_results
+
+    cmd = ["replay", spec["bag"], "--out", spec["out"], "--no-plots", "--batch-size",
+           str(spec["batch_size"]), "--rate", str(spec["rate"])]
+    wall, _ = _fresh(COMMAND, cmd + (["--composed"] if spec["composed"] else []), tree)
+    if math.isnan(wall):
+        return wall, None
+    report = json.loads((Path(spec["out"]) / "report.json").read_text())
+    got = read_results(spec["out"])["/crash_pipeline/kinematics"]
+    return wall, dict(report["pipeline"]["timings"], recorded=sum(len(m.t_s) for m in got))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             walls: dict[Path | None, list[float]] = {tree: [] for tree in trees}
             for i in range(args.runs):
                 for tree in trees:
-                    wall, _ = _fresh(ANALYZE, [str(POLE), f"{tmp}/a{i}"], tree)
+                    wall, _ = _fresh(COMMAND, ["analyze", str(POLE), "--out", f"{tmp}/a{i}",
+                                               "--no-plots"], tree)
                     walls[tree].append(wall)
             for tree in trees:
                 print(f"analyze --no-plots [{label[tree]}]: "
@@ -146,11 +158,15 @@ def main(argv: list[str] | None = None) -> int:
                                     executor=args.composed_executor)
                         if args.window is not None:
                             spec["window"] = args.window
-                        wall, line = _fresh(REPLAY, [json.dumps(spec)], tree)
-                        if not line:
+                        if args.window is None and args.composed_executor == "single":
+                            wall, row = _command(spec, tree)
+                        else:
+                            wall, line = _fresh(REPLAY, [json.dumps(spec)], tree)
+                            row = json.loads(line) if line else None
+                        if row is None:
                             failed[tree, mode] += 1
                             continue
-                        row = dict(json.loads(line), wall_s=wall)
+                        row = dict(row, wall_s=wall)
                         row["lost"] = test.n_samples - row.pop("recorded")
                         row["wall/record"] = wall / test.duration_s
                         rows[tree, mode].append(row)

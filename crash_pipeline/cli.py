@@ -12,6 +12,7 @@ import sys
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from crash_pipeline.errors import CrashInputError
 
@@ -282,16 +283,38 @@ def _bound_interrupts() -> None:
     signal.signal(signal.SIGTERM, _interrupted)
 
 
-def console_main() -> int:
+def _end_process(code: int) -> NoReturn:
+    """End the executable with ``code`` once its work is done and written: flush the standard
+    streams, run the ``atexit`` handlers (worker pools, Dask), then ``os._exit``.
+
+    What that skips is the interpreter's finalization, all of it wasted time here: ~0.1 s of
+    module teardown, and in every process that used DDS the destructor of Fast DDS's
+    ``DomainParticipantFactory``, which sleeps 100 ms unconditionally before stopping its log
+    thread (the participants themselves are gone by then: ``rclpy.shutdown`` deleted them).
+    Only in the executables: :func:`main` called from Python returns as usual.
+    """
+    import atexit
+    import os
+
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed or broken stream: nothing more can be said on it
+        pass
+    atexit._run_exitfuncs()
+    os._exit(code)
+
+
+def console_main() -> NoReturn:
     """The ``crash-pipeline`` executable: :func:`main` with interrupts bounded in time."""
     _bound_interrupts()
-    return main()
+    _end_process(main())
 
 
-def replay_main() -> int:
+def replay_main() -> NoReturn:
     """``ros2 run crash_pipeline replay BAG ...`` (INTERFACE.md)."""
     _bound_interrupts()
-    return main(["replay", *sys.argv[1:]])
+    _end_process(main(["replay", *sys.argv[1:]]))
 
 
 if __name__ == "__main__":

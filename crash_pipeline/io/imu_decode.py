@@ -48,6 +48,18 @@ def decode_imu_fast(raws: list[bytes]) -> ImuArrays | None:
 
 def decode_imu_rows(buf: np.ndarray) -> ImuArrays | None:
     """:func:`decode_imu_fast` on an ``(n, size)`` uint8 array of CDR payloads."""
+    rows = _stamped_rows(buf, _IMU_DOUBLES)
+    if rows is None:
+        return None
+    stamps, doubles = rows
+    return (stamps, doubles[:, _LINACC:_LINACC + 3].copy(),
+            doubles[:, _ANGVEL:_ANGVEL + 3].copy(), doubles[:, _ANGCOV].copy())
+
+
+def _stamped_rows(buf: np.ndarray, n_doubles: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """Stamps (ns) and the ``n_doubles`` float64 after the header of same-layout CDR
+    messages ``std_msgs/Header`` + float64 fields, as an ``(n, size)`` uint8 array; None if
+    the layout is any other (big-endian, frame_ids of different lengths, other sizes)."""
     if buf.ndim != 2 or buf.shape[1] < 16:
         return None
     if not (np.all(buf[:, 0] == 0) and np.all(buf[:, 1] == 1)):  # CDR little-endian only
@@ -58,13 +70,11 @@ def decode_imu_rows(buf: np.ndarray) -> ImuArrays | None:
         return None
     offset = 12 + int(strlen[0])
     offset += (-offset) % 8
-    if offset + 8 * _IMU_DOUBLES != body.shape[1]:
+    if offset + 8 * n_doubles != body.shape[1]:
         return None
     sec = body[:, 0:4].copy().view("<i4")[:, 0].astype(np.int64)
     nsec = body[:, 4:8].copy().view("<u4")[:, 0].astype(np.int64)
-    doubles = body[:, offset:].copy().view("<f8")
-    return (sec * 1_000_000_000 + nsec, doubles[:, _LINACC:_LINACC + 3].copy(),
-            doubles[:, _ANGVEL:_ANGVEL + 3].copy(), doubles[:, _ANGCOV].copy())
+    return sec * 1_000_000_000 + nsec, body[:, offset:].copy().view("<f8")
 
 
 def _typestore():
@@ -100,7 +110,15 @@ def decode_imu_typestore(bag: Path, topic: str, raws: list[bytes]) -> ImuArrays:
 
 
 def decode_speed(bag: Path, raws: list[bytes]) -> tuple[np.ndarray, np.ndarray]:
-    """Stamps (ns) and ``twist.linear.x`` (m/s) of the speed monitor's messages."""
+    """Stamps (ns) and ``twist.linear.x`` (m/s) of the speed monitor's messages: read with
+    numpy when they share one layout (importing the rosbags typestore alone takes ~0.13 s of
+    every command's start-up), else message by message through the typestore."""
+    size = len(raws[0]) if raws else 0
+    if size >= 16 and all(len(r) == size for r in raws):
+        # geometry_msgs/TwistStamped after the header: linear (3), angular (3) float64
+        rows = _stamped_rows(np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(-1, size), 6)
+        if rows is not None:
+            return rows[0], rows[1][:, 0].copy()
     n = len(raws)
     stamps = np.empty(n, dtype=np.int64)
     speed = np.empty(n)

@@ -165,6 +165,37 @@ def test_fast_and_general_decoders_agree(good_bag):
         np.testing.assert_array_equal(a, b)
 
 
+def _twist(stamp_ns: int, vx: float, frame: str) -> bytes:
+    T = STORE.types
+    msg = T["geometry_msgs/msg/TwistStamped"](
+        header=T["std_msgs/msg/Header"](
+            stamp=T["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9,
+                                                   nanosec=stamp_ns % 10**9),
+            frame_id=frame),
+        twist=T["geometry_msgs/msg/Twist"](
+            linear=T["geometry_msgs/msg/Vector3"](x=vx, y=-1.0, z=2.0),
+            angular=T["geometry_msgs/msg/Vector3"](x=3.0, y=4.0, z=5.0)))
+    return bytes(STORE.serialize_cdr(msg, "geometry_msgs/msg/TwistStamped"))
+
+
+@pytest.mark.parametrize("frames", [["speed"] * 7, ["a", "speed", "s", "", "long_frame", "b",
+                                                   "sp"]])
+def test_speed_decoding_equals_the_typestore(frames):
+    """The numpy path for same-layout TwistStamped messages (and the fallback for mixed
+    frame_ids) give what rosbags' deserialiser gives, message by message."""
+    from crash_pipeline.io.imu_decode import decode_speed
+
+    stamps = [T0_NS + 1_234_567 * i for i in range(len(frames))]
+    speeds = [9.5 - 0.37 * i for i in range(len(frames))]
+    raws = [_twist(s, v, f) for s, v, f in zip(stamps, speeds, frames, strict=True)]
+    got_t, got_v = decode_speed(Path("x"), raws)
+    want = [STORE.deserialize_cdr(r, "geometry_msgs/msg/TwistStamped") for r in raws]
+    np.testing.assert_array_equal(
+        got_t, [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in want])
+    np.testing.assert_array_equal(got_v, [m.twist.linear.x for m in want])
+    assert got_t.dtype == np.int64 and got_v.dtype == np.float64
+
+
 @pytest.mark.parametrize("bag", ["pole_35kmh", "oblique_104kmh_20deg"])
 def test_block_reader_equals_the_general_reader(bag, monkeypatch):
     """The MCAP block path gives the very record rosbags' message-by-message reader gives."""
