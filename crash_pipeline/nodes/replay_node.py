@@ -156,9 +156,11 @@ class ReplayNode(Node):
                 self._t_start = time.monotonic()
             if time.monotonic() - self._t_start < t[0] / self.rate:
                 return False
-            # the next batch is due at the stamp after this batch's last sample
-            t_next = t[-1] + 1.0 / self.test.sample_rate_hz
-            self.next_due_at[self.next_seq] = self._t_start + t_next / self.rate
+            # the next batch is due at the stamp after this batch's last sample; the final
+            # batch has no next one (its latency still counts in the percentiles)
+            if self.next_seq < self.n_batches - 1:
+                t_next = t[-1] + 1.0 / self.test.sample_rate_hz
+                self.next_due_at[self.next_seq] = self._t_start + t_next / self.rate
         stamp = self.test.start_stamp_ns + int(round(t[0] * 1e9))
         sec, nanosec = divmod(stamp, 1_000_000_000)
         self.pub.publish(cdr.encode(
@@ -174,9 +176,18 @@ class ReplayNode(Node):
         self.next_seq += 1
         return True
 
+    def next_due_in(self) -> float | None:
+        """Paced (``rate`` > 0): seconds until the next batch may be published (<= 0: now);
+        None when unpaced, not started or every batch is sent."""
+        if self.rate <= 0.0 or self._t_start is None or self.finished_sending:
+            return None
+        t, _ = self._peek(min(self.batch_size, self.n_samples - self.next_seq * self.batch_size))
+        return self._t_start + t[0] / self.rate - time.monotonic()
+
     def latency_timings(self) -> dict[str, float | int]:
         """Batch latency (published -> its last result recorded), p50 / p99 in ms, and the
-        batches that finished after the next one was due (paced runs only)."""
+        batches that finished after the next one was due (paced runs only; every batch but
+        the final one, which has no next)."""
         seqs = [k for k in self.published_at if k in self.recorded_at]
         if not seqs:
             return {}
@@ -185,8 +196,8 @@ class ReplayNode(Node):
             "batch_latency_ms_p50": float(np.percentile(lat, 50) * 1e3),
             "batch_latency_ms_p99": float(np.percentile(lat, 99) * 1e3)}
         if self.next_due_at:
-            out["late_batches"] = sum(1 for k in seqs
-                                      if self.recorded_at[k] > self.next_due_at[k])
+            out["late_batches"] = sum(1 for k in seqs if k in self.next_due_at
+                                      and self.recorded_at[k] > self.next_due_at[k])
         return out
 
     def _peek(self, n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -98,8 +98,13 @@ def _start(graph: TaskGraph, bag: str | Path, params: str | Path | None,
         from crash_pipeline.workflow.diagnose import diagnose_analysis
 
         baseline = Ref(kelvin_task("output_error")) if needs_kelvin else None
-        diagnosis = graph.add("diagnosis", diagnose_analysis, analysis, baseline=baseline,
-                              priority=DIAGNOSIS_PRIORITY)
+        if graph.parallel:
+            # here, with its single-effect fits spread over the workers (the longest part)
+            diagnosis = graph.add_local("diagnosis", diagnose_analysis, analysis,
+                                        baseline=baseline, map_fn=graph.map)
+        else:
+            diagnosis = graph.add("diagnosis", diagnose_analysis, analysis, baseline=baseline,
+                                  priority=DIAGNOSIS_PRIORITY)
     return _Pending(test, analysis, full, models, diagnosis)
 
 

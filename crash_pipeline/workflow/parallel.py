@@ -214,6 +214,24 @@ class TaskGraph:
     def results(self, refs: Iterable[Ref | str]) -> list[Any]:
         return [self.result(r) for r in refs]
 
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
+        """``[fn(x) for x in items]``, in the workers when the graph has them (``fn`` a
+        module-level function; items and results travel by pickle), else here: for a task of
+        this process whose parts are independent (the diagnosis' single-effect fits). The
+        graph hands out no task of its own meanwhile."""
+        items = list(items)
+        if self._pool is None or len(items) < 2:
+            return [fn(x) for x in items]
+        futures = [self._pool.submit(_in_worker, fn, (x,), {}) for x in items]
+        out = []
+        for fut in futures:
+            try:
+                value, _, _ = fut.result()
+            except _WorkerInputError as err:
+                raise CrashInputError(*err.args) from None
+            out.append(value)
+        return out
+
     # -- running ------------------------------------------------------------------------------
     def _resolve(self, value: Any) -> Any:
         if isinstance(value, Ref):

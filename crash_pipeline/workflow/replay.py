@@ -525,8 +525,13 @@ def _drive(node, spin_once: Callable[[float], None], failure: Callable[[], str |
         while sent < 64 and node.try_publish():
             sent += 1
         if not sent:
-            # nothing to send: wait in the executor until an ack (or the summary) comes
-            spin_once(0.02 if all_recorded else 0.002)
+            # nothing to send: wait in the executor until an ack (or the summary) comes, but
+            # paced, not past the instant the next batch is due
+            wait = 0.02 if all_recorded else 0.002
+            due = node.next_due_in()
+            if due is not None and 0.0 < due < wait:
+                wait = due
+            spin_once(wait)
             all_recorded = note()
         # once every batch is through, the nodes' end-of-run work may take long (a loaded
         # machine): the overall timeout applies then, and a node that dies is seen above

@@ -213,3 +213,34 @@ def test_pole_sample_shows_hysteresis_and_stiffening():
     assert d.after.iso18571 > 0.9
     assert any(m.kind == "rebound" for m in d.result.mismatch)
     assert math.isfinite(d.result.final.delta_ic)
+
+
+def test_singles_fitted_in_any_order_give_the_same_diagnosis(diagnosed):
+    """``diagnose(map_fn=...)`` may fit the single effects anywhere (analyze spreads them over
+    its workers): fitted in reverse order, the report is the same to the last digit, the
+    simulations counted included. A fit that leaned on state left by the one before would
+    differ here."""
+    sc, a, _ = diagnosed["hysteresis"]
+    calls = []
+
+    def reversed_map(fn, tasks):
+        tasks = list(tasks)
+        calls.append(len(tasks))
+        return list(reversed([fn(t) for t in reversed(tasks)]))
+
+    baseline = fit_kelvin(a, "output_error")
+    serial = diagnose_analysis(a, baseline)
+    shuffled = diagnose_analysis(a, baseline, map_fn=reversed_map)
+    assert calls and calls[0] >= 5                        # the singles went through it
+    one, two = (_without_wall_times(json.loads(json.dumps(diagnosis_report(d), default=float)))
+                for d in (serial, shuffled))
+    assert one == two
+
+
+def _without_wall_times(value):
+    if isinstance(value, dict):
+        return {k: _without_wall_times(v) for k, v in value.items()
+                if not k.endswith("wall_time_s")}
+    if isinstance(value, list):
+        return [_without_wall_times(v) for v in value]
+    return value

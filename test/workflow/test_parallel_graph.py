@@ -100,3 +100,25 @@ def test_workers_never_fork_a_process_with_threads():
             assert g._pool._mp_context.get_start_method() in ("forkserver", "spawn")
     finally:
         stop.set()
+
+
+def test_map_runs_in_the_workers_in_order_and_serial_here():
+    import math
+
+    items = list(range(15))
+    want = [math.factorial(x) for x in items]
+    with TaskGraph(2, preload=()) as g:
+        submitted = []
+        submit = g._pool.submit
+        g._pool.submit = lambda *a, **k: submitted.append(a) or submit(*a, **k)
+        assert g.map(math.factorial, items) == want      # in the order of the items
+        assert len(submitted) == len(items)              # each one handed to a worker
+    with TaskGraph(1) as g:
+        assert g.map(math.factorial, items) == want
+
+
+def test_map_passes_bad_input_on_as_bad_input():
+    from crash_pipeline.io.bag_reader import read_test
+
+    with TaskGraph(2, preload=()) as g, pytest.raises(CrashInputError, match="no_such_bag"):
+        g.map(read_test, ["/no_such_bag_a", "/no_such_bag_b"])

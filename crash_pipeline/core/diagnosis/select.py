@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import copy
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -61,17 +64,78 @@ def _first_choice(singles: list[CandidateFit], ic_threshold: float,
                       lambda f: f.effects[0], joint)
 
 
+@dataclass
+class _Judged:
+    """One single-effect fit of :func:`diagnose`, as a task that can travel to a worker."""
+
+    p: FitProblem | PlanarFitProblem
+    noise: Any
+    name: str
+    ref: CandidateFit
+    context: tuple[str, ...]
+    base: CandidateFit
+    on_drag: bool
+    scale: Any
+    ring: float
+    min_effect_sigma: float
+
+
+def _single_fit(p: FitProblem | PlanarFitProblem, noise: Any, nm: str, ref: CandidateFit,
+                context: tuple[str, ...], scale: Any, ring: float, min_effect_sigma: float
+                ) -> tuple[CandidateFit, int]:
+    """Effect ``nm`` fitted on top of ``ref`` (its ``context`` carried), judged; and the
+    simulations it took. Runs on a shallow copy of ``p``: the same in this process or in a
+    worker, so that a parallel diagnosis counts and computes exactly as a serial one."""
+    p = copy.copy(p)
+    p.n_sims = 0
+    effect = fx.effect(nm)
+    carried = {s: v for e in context for s, v in ref.params[e].items()}
+    starts = [carried | st for st in (effect.starts(scale, ring) or [{}])]
+    # vehicle physics has the benefit of the doubt: its starts are screened with the
+    # element following them, a sensor effect's at the reference (docs/decisions.md)
+    f = fit_candidate(p, noise, (nm,), ref.k_n_per_m, ref.c_ns_per_m, starts=starts,
+                      max_nfev=effect.max_nfev, context=context,
+                      refit_screen=not effect.is_sensor_effect)
+    information_criterion(f, ref, noise)
+    check(p, noise, f, ref, min_effect_sigma)
+    f.rms_accel_g = event_rms_g(p, p.model60(f.k_n_per_m, f.c_ns_per_m, f.params))
+    return f, p.n_sims
+
+
+def _judged_fit(task: _Judged) -> tuple[CandidateFit, int]:
+    """A crash-phase single, on top of the drag when one was found (``task.on_drag``)."""
+    t = task
+    f, n = _single_fit(t.p, t.noise, t.name, t.ref, t.context, t.scale, t.ring,
+                       t.min_effect_sigma)
+    if t.on_drag and fx.effect(t.name).shows_at_rest and all(
+            contribution_sigma(t.p, t.noise, *with_and_without(t.p, f, e)) < t.min_effect_sigma
+            for e in t.context):
+        # a sensor offset and a drag before contact read alike in the rest before it:
+        # when, on top of the drag, the offset takes the drag's place (the drag adds less
+        # than the noise there), the offset is judged without the drag too
+        alone, n_alone = _single_fit(t.p, t.noise, t.name, t.base, (), t.scale, t.ring,
+                                     t.min_effect_sigma)
+        n += n_alone
+        # (on a drag, ``ref`` is the drag's fit: its IC gain over the baseline)
+        if alone.plausible and alone.delta_ic > f.delta_ic + t.ref.delta_ic:
+            return alone, n
+    return f, n
+
+
 def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_per_m: float,
              *, candidates: Sequence[str] | None = None, ic_threshold: float = 5.0,
              min_effect_sigma: float = 3.0, z_locate: float = 4.0, domain_end_s: float = 0.4,
              pre_s: float = 0.2, fit_rate_hz: float = 2000.0, max_effects: int = 3,
              holdout: bool = True, min_yaw_rate_radps: float = 0.02, max_joint: int = 3,
-             max_masked: int = 3, min_share: float | None = None) -> DiagnosisResult:
+             max_masked: int = 3, min_share: float | None = None,
+             map_fn: Callable[..., Iterable[Any]] = map) -> DiagnosisResult:
     """Locate, attribute, select and explain (docs/method.md) for one recording.
 
     ``data``: a :class:`DiagnosisData` (1D Kelvin baseline) or a
     :class:`~.planar.PlanarDiagnosisData` (planar contact baseline); ``candidates``: the
     effects to try (default: every catalogue effect that extends that baseline).
+    ``map_fn(fn, tasks)``: how the independent single-effect fits are run (default the
+    builtin ``map``, here; a process pool's map runs them in parallel with the same result).
     """
     t0 = time.perf_counter()
     k0, c0 = float(k_n_per_m), float(c_ns_per_m)
@@ -111,17 +175,8 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     base.delta_ic = 0.0
 
     def single(nm: str, ref: CandidateFit, context: tuple[str, ...]) -> CandidateFit:
-        effect = fx.effect(nm)
-        carried = {s: v for e in context for s, v in ref.params[e].items()}
-        starts = [carried | st for st in (effect.starts(scale, ring) or [{}])]
-        # vehicle physics has the benefit of the doubt: its starts are screened with the
-        # element following them, a sensor effect's at the reference (docs/decisions.md)
-        f = fit_candidate(p, noise, (nm,), ref.k_n_per_m, ref.c_ns_per_m, starts=starts,
-                          max_nfev=effect.max_nfev, context=context,
-                          refit_screen=not effect.is_sensor_effect)
-        information_criterion(f, ref, noise)
-        check(p, noise, f, ref, min_effect_sigma)
-        f.rms_accel_g = event_rms_g(p, p.model60(f.k_n_per_m, f.c_ns_per_m, f.params))
+        f, n_sims = _single_fit(p, noise, nm, ref, context, scale, ring, min_effect_sigma)
+        p.n_sims += n_sims
         return f
 
     def ranked(fits: list[CandidateFit]) -> list[CandidateFit]:
@@ -137,20 +192,12 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     if env is not None:
         ref, context = env, env.effects
 
-    def judged(nm: str) -> CandidateFit:
-        f = single(nm, ref, context)
-        if env is not None and fx.effect(nm).shows_at_rest and all(
-                contribution_sigma(p, noise, *with_and_without(p, f, e)) < min_effect_sigma
-                for e in context):
-            # a sensor offset and a drag before contact read alike in the rest before it:
-            # when, on top of the drag, the offset takes the drag's place (the drag adds less
-            # than the noise there), the offset is judged without the drag too
-            alone = single(nm, base, ())
-            if alone.plausible and alone.delta_ic > f.delta_ic + env.delta_ic:
-                return alone
-        return f
-
-    singles = ranked([judged(nm) for nm in cands if fx.effect(nm).kind != ENVIRONMENT])
+    # the singles are independent of each other: ``map_fn`` may fit them in parallel
+    tasks = [_Judged(p, noise, nm, ref, context, base, env is not None, scale, ring,
+                     min_effect_sigma) for nm in cands if fx.effect(nm).kind != ENVIRONMENT]
+    judged = list(map_fn(_judged_fit, tasks))
+    p.n_sims += sum(n for _, n in judged)
+    singles = ranked([f for f, _ in judged])
 
     selected: list[str] = []
     current = ref
