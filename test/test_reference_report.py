@@ -1,8 +1,12 @@
-"""The pole sample's report figures are pinned: a refactoring must leave them bit-identical.
+"""The pole sample's report figures are pinned: a refactoring must leave them unchanged.
 
 ``test/data/pole_35kmh.reference.json`` was written by ``crash-pipeline analyze`` before the
-package was reorganised; kinematics and the 1D Kelvin fits must match it exactly, the planar
-and 3D fits to 1e-9 (they may sum the same terms in another order).
+package was reorganised. The kinematics and the least-squares Kelvin fit must match it
+exactly. The other fits depend on the CPU's vector kernels (numpy and OpenBLAS pick AVX-512 or
+AVX2 code at run time, which round differently): TLS (an SVD) to 1e-10, and the iterative
+fits (output error, planar, 3D) to 1e-6, above what their optimiser's stopping rule leaves
+between two such machines (measured: 2.3e-7 on an AMD EPYC without AVX-512 against the
+reference's machine) and far below what a change of method or data moves.
 """
 
 from __future__ import annotations
@@ -37,7 +41,16 @@ def report() -> dict:
     return rep
 
 
-def test_kinematics_and_kelvin_fits_bit_identical(report: dict) -> None:
+#: relative tolerance by report key prefix (0: exact); see the module docstring
+TOLERANCES = {"models.kelvin_tls.": 1e-10, "models.kelvin.": 1e-6, "models.planar.": 1e-6,
+              "models.spatial_3d.": 1e-6}
+
+
+def _tolerance(key: str) -> float:
+    return next((tol for prefix, tol in TOLERANCES.items() if key.startswith(prefix)), 0.0)
+
+
+def test_kinematics_and_kelvin_fits_match_the_reference(report: dict) -> None:
     ref = json.loads(REFERENCE.read_text())
     got = {"test_id": report["test_id"], "kinematics": report["kinematics"],
            "models": {k: {kk: report["models"][k][kk] for kk in v} for k, v in
@@ -49,9 +62,9 @@ def test_kinematics_and_kelvin_fits_bit_identical(report: dict) -> None:
     assert set(have_by_key) == {k for k, _ in _leaves(ref)}
     for key, want in _leaves(ref):
         have = have_by_key[key]
-        exact = not (key.startswith("models.planar") or key.startswith("models.spatial_3d"))
-        if isinstance(want, float) and isinstance(have, float) and not exact:
-            ok = math.isclose(want, have, rel_tol=1e-9, abs_tol=1e-12) or (
+        rel = _tolerance(key)
+        if isinstance(want, float) and isinstance(have, float) and rel > 0.0:
+            ok = math.isclose(want, have, rel_tol=rel, abs_tol=1e-12) or (
                 math.isnan(want) and math.isnan(have))
         else:
             ok = want == have or (isinstance(want, float) and math.isnan(want)
