@@ -23,7 +23,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -156,6 +157,35 @@ COMMON_PARAMETERS = (
 )
 
 
+#: Set by the replay for the nodes of its run (workflow/replay.py): the run's domain and namespace
+#: are private, so no tool can reach a node's parameter services, and without them a node has
+#: seven services fewer to announce and to walk at every ``spin_once``: on the pole sample,
+#: streaming 198 -> 230 k samples/s per channel at batch 2000, and at ``--rate 1`` with 100-sample
+#: batches a latency p99 of 14.8 -> 11.8 ms (median of 5 / 4 alternating runs, one session).
+#: Started on their own (``ros2 run crash_pipeline NAME``), the nodes keep them.
+PRIVATE_RUN_ENV = "CRASH_PIPELINE_PRIVATE_RUN"
+
+
+_private_here = False
+
+
+def private_run() -> bool:
+    """True for a node of a replay's own run: a node process it started (``PRIVATE_RUN_ENV``)
+    or a node it builds in its own process (:func:`private_nodes`)."""
+    return _private_here or os.environ.get(PRIVATE_RUN_ENV) == "1"
+
+
+@contextmanager
+def private_nodes() -> Iterator[None]:
+    """The pipeline nodes built inside are a private run's (the composed replay's)."""
+    global _private_here
+    before, _private_here = _private_here, True
+    try:
+        yield
+    finally:
+        _private_here = before
+
+
 class ParameterError(ValueError):
     """A parameter is missing, of the wrong type, out of range or unknown."""
 
@@ -182,7 +212,7 @@ class PipelineNode(Node):
     PARAMETERS: ClassVar[tuple[Param, ...]] = ()
 
     def __init__(self) -> None:
-        super().__init__(self.NAME)
+        super().__init__(self.NAME, start_parameter_services=not private_run())
         self._specs: dict[str, Param] = {}
         for spec in COMMON_PARAMETERS + self.PARAMETERS:
             self.declare(spec)

@@ -18,12 +18,19 @@ hand-overs; on the pole sample (two loaded cores, median of 3) the batches strea
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 
 from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 
-from crash_pipeline.nodes.common import NodeWatch, ParameterError, PipelineNode, build_node
+from crash_pipeline.nodes.common import (
+    NodeWatch,
+    ParameterError,
+    PipelineNode,
+    build_node,
+    private_nodes,
+)
 
 #: executor kinds a container can spin its nodes with
 EXECUTORS: dict[str, type[Executor]] = {"single": SingleThreadedExecutor,
@@ -36,8 +43,11 @@ class Container:
     context; ``destroy`` ends them (idempotent), the context's owner then shuts it down."""
 
     def __init__(self, classes: dict[str, type[PipelineNode]],
-                 executor: str | None = None) -> None:
+                 executor: str | None = None, *, private: bool = False) -> None:
+        """``private``: the nodes are a private run's (the replay's): no parameter services
+        (``common.private_run``)."""
         self.classes = dict(classes)
+        self.private = private
         self.executor_kind = executor or DEFAULT_EXECUTOR
         self.executor = EXECUTORS[self.executor_kind]()
         self.nodes: dict[str, PipelineNode] = {}
@@ -56,7 +66,8 @@ class Container:
         is the container's failure, reported by ``check``."""
         for name, cls in self.classes.items():
             try:
-                node = build_node(cls)
+                with private_nodes() if self.private else nullcontext():
+                    node = build_node(cls)
             except Exception as err:  # noqa: BLE001 - one line naming the node, as a process
                 text = str(err) if isinstance(err, ParameterError) \
                     else f"{type(err).__name__}: {err}"

@@ -72,7 +72,8 @@ class ReplayNode(Node):
         ``test``'s arrays); a long record streams from its bag (``bag_reader.iter_record``)."""
         given = {"batch_size": int(batch_size), "window": int(window), "rate": float(rate),
                  "clock": bool(clock), "subscribers.raw": int(raw_subscribers)}
-        super().__init__("replay", namespace=namespace,
+        # always a node of its own private run: no parameter services (common.private_run)
+        super().__init__("replay", namespace=namespace, start_parameter_services=False,
                          parameter_overrides=[Parameter(n, value=v) for n, v in given.items()])
         for spec in PARAMETERS:
             try:

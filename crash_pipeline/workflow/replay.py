@@ -37,7 +37,7 @@ import yaml
 from crash_pipeline.io.bag_reader import default_params_path, iter_record, read_test
 from crash_pipeline.io.model_params import KelvinParams, read_kelvin_params, write_kelvin_params
 from crash_pipeline.nodes import forked, watchdog
-from crash_pipeline.nodes.common import WAIT_ENV
+from crash_pipeline.nodes.common import PRIVATE_RUN_ENV, WAIT_ENV
 from crash_pipeline.nodes.container import Container
 from crash_pipeline.nodes.isolation import isolated_env, pick_domain_id
 from crash_pipeline.report.document import report_dict
@@ -201,6 +201,7 @@ def run_replay(bag: str | Path, *, params: str | Path | None = None,
                env=isolated_env(domain), ns=f"/crash_pipeline/r{uuid.uuid4().hex[:10]}",
                composed=composed)
     run.env[WAIT_ENV] = str(run.params_file)
+    run.env[PRIVATE_RUN_ENV] = "1"   # this run's nodes: no parameter services (nodes.common)
     # Start the node processes now; they wait for the parameters file (the offline analysis
     # below) before initialising ROS. Forked, they share this process's imports (imported
     # once, here); started as executables, their imports (~1-2 s each) overlap the analysis.
@@ -326,7 +327,7 @@ def _execute(run: _Run) -> tuple[Path, dict]:
                               raw_subscribers=SUBSCRIBERS["raw"], chunks=iter_record(test))
             if run.composed:
                 container = Container({name: importlib.import_module(module).NODE_CLASS
-                                       for name, module in NODES.items()})
+                                       for name, module in NODES.items()}, private=True)
                 container.add(node)
                 container.build()
                 spin_once, failure = container.spin_once, container.check

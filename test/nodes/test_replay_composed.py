@@ -184,3 +184,27 @@ def test_container_applies_each_nodes_discovery_timeout(context):
     finally:
         container.destroy()
         container.destroy()  # idempotent
+
+
+def test_a_private_runs_nodes_have_no_parameter_services(context, monkeypatch):
+    """The replay's own nodes (private domain and namespace: no tool can reach them) are built
+    without the seven parameter services; the same node built on its own keeps them."""
+    from crash_pipeline.nodes.common import PRIVATE_RUN_ENV
+    from crash_pipeline.nodes.container import Container
+    from crash_pipeline.nodes.model_node import NODE_CLASS
+
+    monkeypatch.delenv(PRIVATE_RUN_ENV, raising=False)
+    context(MODEL)
+    services = {}
+    for private in (False, True):
+        container = Container({"kelvin_model": NODE_CLASS}, private=private)
+        container.build()
+        try:
+            assert container.check() is None
+            node = container.nodes["kelvin_model"]
+            services[private] = {s.srv_name.rsplit("/", 1)[-1] for s in node.services}
+        finally:
+            container.destroy()
+    assert {"describe_parameters", "get_parameters", "set_parameters"} <= services[False]
+    assert not services[True] & {"describe_parameters", "get_parameters", "set_parameters",
+                                 "list_parameters"}
