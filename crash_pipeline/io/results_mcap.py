@@ -42,12 +42,24 @@ def msg_definitions_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "msg_defs" / "msg"
 
 
+#: the standard types crash_pipeline_msgs use, as std_msgs and builtin_interfaces define them:
+#: registered into an empty typestore, because rosbags' full ROS 2 store imports every
+#: distribution's types (~0.14 s of the recorder node's start-up). The embedded schemas are the
+#: same (test/io/test_results_mcap.py compares them with the full store's).
+STANDARD_DEPENDENCIES = {
+    "builtin_interfaces/msg/Time": "int32 sec\nuint32 nanosec\n",
+    "std_msgs/msg/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
+}
+
+
 def project_typestore():
-    """A rosbags typestore knowing the ROS 2 standard types and crash_pipeline_msgs."""
+    """A rosbags typestore knowing crash_pipeline_msgs and the standard types they use."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-    store = get_typestore(Stores.ROS2_KILTED)
+    store = get_typestore(Stores.EMPTY)
     types = {}
+    for name, text in STANDARD_DEPENDENCIES.items():
+        types.update(get_types_from_msg(text, name))
     for path in sorted(msg_definitions_dir().glob("*.msg")):
         types.update(get_types_from_msg(path.read_text(), f"{PACKAGE}/msg/{path.stem}"))
     store.register(types)

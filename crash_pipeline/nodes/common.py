@@ -211,6 +211,11 @@ class PipelineNode(Node):
     NAME: ClassVar[str]
     PARAMETERS: ClassVar[tuple[Param, ...]] = ()
 
+    @classmethod
+    def prepare(cls) -> None:
+        """Work a node process can do before its parameters exist (slow imports): the replay
+        starts the processes while it still analyses the bag, and they wait for it."""
+
     def __init__(self) -> None:
         super().__init__(self.NAME, start_parameter_services=not private_run())
         self._specs: dict[str, Param] = {}
@@ -477,6 +482,7 @@ def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> 
     signal.signal(signal.SIGTERM, interrupt)
     signal.signal(signal.SIGINT, interrupt)
     try:
+        factory.prepare()
         _wait_for_params_file()
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

@@ -86,6 +86,12 @@ class DiagnosisNode(PipelineNode):
     NAME = "diagnosis"
     PARAMETERS = PARAMETERS
 
+    @classmethod
+    def prepare(cls) -> None:
+        # while the replay still analyses the bag: then the node's start (the READY every
+        # first batch waits for) no longer includes these imports
+        _import_diagnosis_stack(figures=False)
+
     def __init__(self) -> None:
         super().__init__()
         self.contact_s = self.value("contact_time_s")

@@ -112,6 +112,15 @@ def preload(modules: Iterable[str]) -> None:
     # rclpy's logger finds its caller's source file through inspect, whose first call maps
     # every loaded module to its file (~0.15 s of CPU here): once, for all children
     inspect.getframeinfo(inspect.currentframe())  # type: ignore[arg-type]
+    # a message type's first publisher or subscription loads its C type support and, once,
+    # rosidl's parser (~0.05 s of a node's ~0.1 s start on its first types): once, here
+    from crash_pipeline_msgs import msg
+    from rcl_interfaces.msg import Log, ParameterEvent
+    from rclpy.type_support import check_for_type_support
+
+    for msg_type in (msg.Ack, msg.Kinematics, msg.ModelState, msg.Residuals, msg.SampleBatch,
+                     msg.Summary, Log, ParameterEvent):
+        check_for_type_support(msg_type)
 
 
 class ForkedProcess:

@@ -51,3 +51,26 @@ def test_abort_drops_queued_messages_and_the_file(tmp_path):
         w.write(TOPIC, seq, _message(seq))
     w.abort()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_schemas_equal_those_of_rosbags_full_ros2_store():
+    """The recorder's small typestore (crash_pipeline_msgs + Header + Time) embeds exactly the
+    message definitions rosbags' full ROS 2 store would: text, MD5 and RIHS01 hash of every
+    type."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from crash_pipeline.io.results_mcap import PACKAGE, msg_definitions_dir, project_typestore
+
+    small = project_typestore()
+    full = get_typestore(Stores.ROS2_KILTED)
+    names = []
+    for path in sorted(msg_definitions_dir().glob("*.msg")):
+        name = f"{PACKAGE}/msg/{path.stem}"
+        full.register(get_types_from_msg(path.read_text(), name))
+        names.append(name)
+    assert len(names) >= 6
+    for name in names + ["std_msgs/msg/Header", "builtin_interfaces/msg/Time"]:
+        assert small.generate_msgdef(name) == full.generate_msgdef(name), name
+        assert small.generate_msgdef(name, ros_version=2) == full.generate_msgdef(
+            name, ros_version=2), name
+        assert small.hash_rihs01(name) == full.hash_rihs01(name), name
