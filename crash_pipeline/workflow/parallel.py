@@ -217,12 +217,19 @@ class TaskGraph:
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
         """``[fn(x) for x in items]``, in the workers when the graph has them (``fn`` a
         module-level function; items and results travel by pickle), else here: for a task of
-        this process whose parts are independent (the diagnosis' single-effect fits). The
-        graph hands out no task of its own meanwhile."""
+        this process whose parts are independent (the diagnosis' single-effect fits). While
+        it waits, the graph's own tasks go on: those that finish are collected and the ones
+        they free are handed out (behind these items)."""
         items = list(items)
         if self._pool is None or len(items) < 2:
             return [fn(x) for x in items]
         futures = [self._pool.submit(_in_worker, fn, (x,), {}) for x in items]
+        pending = set(futures)
+        while pending:
+            done, _ = wait([*pending, *self._running], return_when=FIRST_COMPLETED)
+            pending -= done
+            if self._collect(done):
+                self._pump()
         out = []
         for fut in futures:
             try:
@@ -296,7 +303,16 @@ class TaskGraph:
             stuck = sorted(self._waiting)
             raise RuntimeError(f"task graph cannot progress; waiting: {stuck}")
         done, _ = wait(list(self._running), return_when=FIRST_COMPLETED)
+        self._collect(done)
+        self._pump()
+
+    def _collect(self, done: Iterable[Future]) -> bool:
+        """Note the results of the graph's finished tasks among ``done``; True if any."""
+        found = False
         for fut in done:
+            if fut not in self._running:
+                continue
+            found = True
             name, submitted = self._running.pop(fut)
             try:
                 out, run_s, cpu_s = fut.result()
@@ -308,7 +324,7 @@ class TaskGraph:
             else:
                 self._results[name] = out
             self.timings[name] = TaskTiming(submitted, self._now(), run_s, cpu_s)
-        self._pump()
+        return found
 
     def close(self) -> None:
         """Cancel the tasks not started, wait for the running ones, stop the workers."""
