@@ -23,13 +23,24 @@ class CFCBank:
     """
 
     def __init__(self, sample_rate_hz: float, classes: tuple[int, ...], n_channels: int,
-                 decay_tolerance: float = PIPELINE_DECAY_TOLERANCE) -> None:
-        from crash_pipeline.core.cfc import StreamingCFC  # scipy.signal: only where it filters
+                 decay_tolerance: float = PIPELINE_DECAY_TOLERANCE,
+                 block_samples: int | None = None) -> None:
+        """``block_samples``: the size of the blocks to come, if known. A filter releases its
+        output in steps of its hop (default its window L: two backward passes per sample);
+        blocks smaller than L get a hop of one block, so that every block releases output,
+        with a shorter look-ahead, for more backward passes (at 100-sample blocks, CFC 60 at
+        10 kHz: ~8 per sample, a look-ahead of 786 samples instead of 1373)."""
+        from crash_pipeline.core.cfc import StreamingCFC
 
         self.classes = tuple(int(c) for c in classes)
         self.n_channels = int(n_channels)
-        self._filters = {c: StreamingCFC(sample_rate_hz, c, decay_tolerance=decay_tolerance)
-                         for c in self.classes}
+        self._filters = {}
+        for c in self.classes:
+            f = StreamingCFC(sample_rate_hz, c, decay_tolerance=decay_tolerance)
+            if block_samples is not None and 1 <= int(block_samples) < f.window_samples:
+                f = StreamingCFC(sample_rate_hz, c, decay_tolerance=decay_tolerance,
+                                 hop_samples=int(block_samples))
+            self._filters[c] = f
         self._pending = {c: np.empty((self.n_channels, 0)) for c in self.classes}
 
     @property

@@ -56,7 +56,10 @@ class CFCFilterNode(PipelineNode):
         data = msg.data.reshape(-1, len(names)).T  # (channels, n)
         if self.bank is None:
             self.channels = names
-            self.bank = CFCBank(self.rate_hz, self.classes, len(names))
+            # the replay's batches have one size (the last may be shorter): small ones get a
+            # filter hop of one batch, so that each batch out carries samples (paced runs)
+            self.bank = CFCBank(self.rate_hz, self.classes, len(names),
+                                block_samples=data.shape[1] if not msg.final else None)
         self.t_pending = np.concatenate([self.t_pending, msg.t_s])
         out = self.bank.push(data)
         if msg.final:

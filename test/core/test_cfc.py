@@ -448,3 +448,30 @@ def test_stream_two_d_and_reuse():
     with pytest.raises(ValueError, match="channels"):
         stream.push(np.zeros((3, 10)))
         stream.push(np.zeros((2, 10)))
+
+
+@pytest.mark.parametrize("block", [100, 2000])
+def test_cfc_bank_small_blocks_release_every_block_and_equal_the_record_filter(block):
+    """The node's bank of filters: with blocks smaller than a filter's window, every block
+    out carries samples once the look-ahead is filled (a hop of one block; with the default
+    hop, CFC 60 at 10 kHz released 687 samples every ~7th 100-sample block), and the stream
+    still equals the whole-record filter."""
+    from crash_pipeline.core.streaming import CFCBank
+
+    fs = 10_000.0
+    rng = np.random.default_rng(3)
+    t = np.arange(12_000) / fs
+    x = np.vstack([300.0 * np.exp(-((t - 0.3) / 0.03) ** 2) + rng.normal(0.0, 2.0, t.size),
+                   np.cumsum(rng.normal(0.0, 1.0, t.size))])
+    bank = CFCBank(fs, (180, 60), 2, block_samples=block)
+    outs = [bank.push(x[:, i:i + block]) for i in range(0, t.size, block)]
+    sizes = [o[60].shape[1] for o in outs]
+    tail = bank.flush()
+    if block < 687:
+        first = next(i for i, n in enumerate(sizes) if n)
+        assert all(n == block for n in sizes[first + 1:])       # one block out per block in
+        assert first * block < 1373                             # shorter look-ahead
+    for cfc in (180, 60):
+        got = np.concatenate([o[cfc] for o in outs] + [tail[cfc]], axis=1)
+        want = cfc_filter(x, fs, cfc, axis=-1)
+        assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(x))
