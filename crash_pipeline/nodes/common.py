@@ -157,15 +157,13 @@ COMMON_PARAMETERS = (
 )
 
 
-#: Set by the replay for the nodes of its run (workflow/replay.py): the run's domain and namespace
-#: are private, so no tool can reach a node's parameter services, and without them a node has
-#: seven services fewer to announce and to walk at every ``spin_once``: on the pole sample,
-#: streaming 198 -> 230 k samples/s per channel at batch 2000, and at ``--rate 1`` with 100-sample
-#: batches a latency p99 of 14.8 -> 11.8 ms (median of 5 / 4 alternating runs, one session).
-#: Started on their own (``ros2 run crash_pipeline NAME``), the nodes keep them.
+#: Set by the replay for the nodes of its run (workflow/replay.py). Their domain and namespace
+#: are private, so no tool can reach a node's parameter services; without them a node has seven
+#: services fewer to announce and to walk at every ``spin_once`` (measured in docs/decisions.md,
+#: "Start-up and exit of a run"). Started on their own, the nodes keep them.
 PRIVATE_RUN_ENV = "CRASH_PIPELINE_PRIVATE_RUN"
 
-
+#: set while :func:`private_nodes` builds a composed run's nodes
 _private_here = False
 
 

@@ -131,11 +131,9 @@ class DiagnosisNode(PipelineNode):
         self.sum_pub = self.output(Summary, "summary")
         if self.diagnose:
             self.subscribe_batches(SampleBatch, "raw", self.on_raw)
-            # the diagnosis stack (scipy.optimize, .ndimage: ~0.1 s of imports since it no
-            # longer needs scipy.signal, 0.4 s more) loads now, before the node is ready:
-            # after the last batch it would lengthen the summary, and on a thread while the
-            # batches stream it held the interpreter lock against them (batch latency p99 at
-            # --rate 1: 120 -> 310 ms)
+            # the diagnosis stack loads before the node is ready (in a node process already in
+            # prepare): after the last batch it would lengthen the summary, and on a thread
+            # while the batches stream it held the interpreter lock against them
             _import_diagnosis_stack(bool(self.figure_data_path))
         self.subscribe_batches(Kinematics, "kinematics", lambda m: self.on_msg("kinematics", m))
         self.subscribe_batches(ModelState, "model", lambda m: self.on_msg("model", m))
