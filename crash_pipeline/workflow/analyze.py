@@ -2,8 +2,10 @@
 
 The parts that need only the signal analysis (pulse fits, the 1D, planar and 3D fits, the
 diagnosis, the figures) are independent tasks of one :class:`TaskGraph`: with ``workers`` > 1
-they run in worker processes, the diagnosis chain first (it is the longest); ``workers=1`` runs
-them one after the other in this process. The report is the same bit for bit.
+they run in worker processes, the diagnosis chain first (it is the longest), the diagnosis
+itself here with its single-effect fits spread over the workers (``TaskGraph.map``);
+``workers=1`` runs them one after the other in this process. The report is the same bit for
+bit.
 
 The numerical modules are imported inside the functions: the worker processes start importing
 them (the forkserver's preload) while this process does the same and reads the bag.
