@@ -12,13 +12,14 @@ every node gone) and the total. Zero loss is checked by the recording's sample c
 ``--rate 1`` adds the batch latency (p50 / p99) and the late batches; ``--analyze`` also times
 a fresh ``analyze --no-plots`` (goal <= 2 s). ``--tree DIR`` (repeatable) times the same in
 another checkout of the package (its C extensions built in place: ``python setup.py build_ext
---inplace``) for a before/after ratio in one run. ``--composed-executor multi`` spins the
-composed nodes with a ``MultiThreadedExecutor``; ``--window N`` sets the flow control's
+--inplace``) for a before/after ratio in one run. ``--composed-executor single|multi`` spins
+the composed nodes with a ``SingleThreadedExecutor`` / ``MultiThreadedExecutor`` instead of the
+events executor; ``--window N`` sets the flow control's
 batches in flight (default 8). Figures are measured in this run (a loaded machine shifts them
 all: compare ratios of one run); nothing is asserted.
 
     python benchmarks/bench_replay.py [--runs 3] [--batch 500 2000 5000] [--rate 1] [--analyze]
-        [--mode multi_process composed] [--tree ../old] [--composed-executor single|multi]
+        [--mode multi_process composed] [--tree ../old] [--composed-executor events|single|multi]
         [--window 8]
 """
 
@@ -116,7 +117,8 @@ def main(argv: list[str] | None = None) -> int:
                     default=[MULTI_PROCESS, COMPOSED], help="pipeline modes to time")
     ap.add_argument("--tree", type=Path, action="append", default=[],
                     help="another checkout to time the same way (before/after)")
-    ap.add_argument("--composed-executor", choices=("single", "multi"), default="single",
+    ap.add_argument("--composed-executor", choices=("events", "single", "multi"),
+                    default="events",
                     help="executor of the composed nodes")
     ap.add_argument("--window", type=int, default=None,
                     help="flow control: batches in flight ahead of the recorder (default: "
@@ -158,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
                                     executor=args.composed_executor)
                         if args.window is not None:
                             spec["window"] = args.window
-                        if args.window is None and args.composed_executor == "single":
+                        if args.window is None and args.composed_executor == "events":
                             wall, row = _command(spec, tree)
                         else:
                             wall, line = _fresh(REPLAY, [json.dumps(spec)], tree)

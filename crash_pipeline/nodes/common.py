@@ -38,7 +38,7 @@ from rclpy.exceptions import (
     InvalidParameterValueException,
     ParameterUninitializedException,
 )
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -232,7 +232,6 @@ class PipelineNode(Node):
         self._outputs: list[tuple[object, int]] = []  # (publisher, matched subscribers needed)
         self._end_result: tuple[Callable[[Any], None], Any] | None = None
         self._end_error: BaseException | None = None
-        self._end_done = self.create_guard_condition(self._on_end_work_done)
 
     # -- parameters ---------------------------------------------------------------------
     def declare(self, spec: Param) -> None:
@@ -342,24 +341,22 @@ class PipelineNode(Node):
 
     def run_at_end(self, work: Callable[[], Any], then: Callable[[Any], None]) -> None:
         """Run the end-of-run ``work`` on a worker thread, then ``then(result)`` on the
-        executor (where the node publishes): the callback that saw the last input returns
-        at once."""
+        spinning thread (where the node publishes; :meth:`poll_end_of_run`, which the spin
+        loop's ``NodeWatch`` calls): the callback that saw the last input returns at once."""
         self.begin_finish()
 
         def target() -> None:
             try:
                 self._end_result = (then, work())
-            except Exception as err:  # noqa: BLE001 - reported on the executor's thread
+            except Exception as err:  # noqa: BLE001 - reported on the spinning thread
                 self._end_error = err
-            try:
-                self._end_done.trigger()
-            except Exception:  # noqa: BLE001 - the node was destroyed meanwhile (run stopped)
-                pass
 
         threading.Thread(target=target, name=f"{self.get_name()}-end-of-run",
                          daemon=True).start()
 
-    def _on_end_work_done(self) -> None:
+    def poll_end_of_run(self) -> None:
+        """Hand the end-of-run result (or error) to the node, if the worker has one. Polled,
+        not signalled: the events executor has no guard conditions."""
         if self._end_error is not None:
             err, self._end_error = self._end_error, None
             self.fail(f"end of run: {type(err).__name__}: {err}")
@@ -389,6 +386,7 @@ class NodeWatch:
 
     def check(self, now: float) -> None:
         node = self.node
+        node.poll_end_of_run()
         if not self.discovered:
             if node.ready():
                 self.discovered = True
@@ -411,13 +409,14 @@ class NodeWatch:
                       "(stalled peer?)")
 
 
-def spin_node(node: PipelineNode, executor: SingleThreadedExecutor) -> int:
+def spin_node(node: PipelineNode, executor: Executor) -> int:
     """Spin until the node is done (0) or has failed (3); ``node.failure`` says why."""
     executor.add_node(node)
     watch = NodeWatch(node)
     try:
         while True:
-            executor.spin_once(timeout_sec=0.02)
+            # in the end phase the loop also polls for the end-of-run work's result
+            executor.spin_once(timeout_sec=0.02 if node.finishing_since is None else 0.005)
             if node.failure is not None:
                 return EXIT_FAILED
             if node.done:
@@ -427,6 +426,17 @@ def spin_node(node: PipelineNode, executor: SingleThreadedExecutor) -> int:
             watch.check(time.monotonic())
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+
+
+def new_executor() -> Executor:
+    """The executor a node is spun with: rclpy's events executor (its waiting and dispatch in
+    C++), else the single-threaded one. Measured in docs/decisions.md ("The events
+    executor"): at ``--rate 1`` with 10 ms batches the latency p50 ~5 -> 2-4 ms."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # an rclpy without it
+        return SingleThreadedExecutor()
+    return EventsExecutor()
 
 
 def build_node(factory: type[PipelineNode]) -> PipelineNode:
@@ -491,7 +501,7 @@ def run_node(factory: type[PipelineNode], args: Sequence[str] | None = None) -> 
         _fatal(factory.NAME, f"{type(err).__name__}: {err}")
         return EXIT_FAILED
     node = None
-    executor = SingleThreadedExecutor()
+    executor = new_executor()
     rc = EXIT_FAILED
     fatal: str | None = None
     try:

@@ -8,16 +8,18 @@ timeouts), so a node's fault still fails the run naming the node; what is given 
 process boundary: a node that crashes the interpreter or blocks the executor takes every node
 with it (``replay`` without ``--composed`` runs one process per node for that isolation).
 
-The executor is a ``SingleThreadedExecutor`` unless asked otherwise: the callbacks are short
-(the end-of-run work runs on threads of its own) and hold the GIL, so a thread pool only adds
-hand-overs; on the pole sample (two loaded cores, median of 3) the batches streamed through in
-1.9 s with it and in 4.1 s with a ``MultiThreadedExecutor``, the same end-of-run work
-(``benchmarks/bench_replay.py --mode composed --composed-executor multi``).
+The executor is rclpy's events executor (``common.new_executor``, as each node process uses)
+unless asked otherwise: the callbacks are short (the end-of-run work runs on threads of its own)
+and hold the GIL, so a thread pool only adds hand-overs (``MultiThreadedExecutor``: the pole's
+batches streamed through in 4.1 s against 1.9 s with a ``SingleThreadedExecutor``), and the
+events executor waits and dispatches in C++ (``benchmarks/bench_replay.py --mode composed
+--composed-executor single|multi|events``; docs/decisions.md).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from contextlib import nullcontext
 
 from rclpy.executors import Executor, MultiThreadedExecutor, SingleThreadedExecutor
@@ -29,13 +31,15 @@ from crash_pipeline.nodes.common import (
     ParameterError,
     PipelineNode,
     build_node,
+    new_executor,
     private_nodes,
 )
 
 #: executor kinds a container can spin its nodes with
-EXECUTORS: dict[str, type[Executor]] = {"single": SingleThreadedExecutor,
-                                        "multi": MultiThreadedExecutor}
-DEFAULT_EXECUTOR = "single"
+EXECUTORS: dict[str, Callable[[], Executor]] = {"events": new_executor,
+                                                "single": SingleThreadedExecutor,
+                                                "multi": MultiThreadedExecutor}
+DEFAULT_EXECUTOR = "events"
 
 
 class Container:
