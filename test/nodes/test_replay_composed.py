@@ -208,3 +208,22 @@ def test_a_private_runs_nodes_have_no_parameter_services(context, monkeypatch):
     assert {"describe_parameters", "get_parameters", "set_parameters"} <= services[False]
     assert not services[True] & {"describe_parameters", "get_parameters", "set_parameters",
                                  "list_parameters"}
+
+
+def test_nodes_spin_with_the_events_executor(context):
+    """The composed nodes (and each node process, ``common.new_executor``) spin with rclpy's
+    events executor; its lack of guard conditions is why a node polls for its end-of-run
+    result (the pipeline tests see the summaries arrive)."""
+    from crash_pipeline.nodes.common import new_executor
+    from crash_pipeline.nodes.container import Container
+    from crash_pipeline.nodes.model_node import NODE_CLASS
+
+    context(MODEL)
+    container = Container({"kelvin_model": NODE_CLASS})
+    try:
+        assert type(container.executor).__name__ == "EventsExecutor"   # rclpy's C++ class
+    finally:
+        container.destroy()
+    executor = new_executor()
+    assert type(executor).__name__ == "EventsExecutor"
+    executor.shutdown()
