@@ -10,6 +10,8 @@ found.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 import pytest
@@ -28,16 +30,26 @@ CASES = {
     "barrier friction": ("oblique", 7100, 6),
     "frontal bias": ("frontal", 7100, 6),
     "frontal clean": ("frontal", 7100, 15),
+    # the suite's clock case without the generator's soft onset: the pulse starts 2.8 ms
+    # before the stated contact, which no vehicle physics does
+    "early clock, no soft onset": ("oblique", 7300, 2, {"onset_m": 0.0}),
 }
+
+
+#: the truth sidecars, read before they are deleted
+truths: dict[str, dict] = {}
 
 
 @pytest.fixture(scope="module")
 def diagnosed(tmp_path_factory) -> dict[str, tuple]:
     out = {}
-    for name, (suite, seed, index) in CASES.items():
+    for name, (suite, seed, index, *changes) in CASES.items():
         make = suites.oblique_case if suite == "oblique" else suites.frontal_case
         sc = make(seed, index)
+        if changes:
+            sc = dataclasses.replace(sc, **changes[0])
         bag = suites.write_suite([sc], Path(tmp_path_factory.mktemp("blind")))[0]
+        truths[name] = json.loads(truth_path(bag).read_text())
         truth_path(bag).unlink()                 # the diagnosis must never need the truth
         out[name] = (sc, analyze_test(bag).report)
     return out
@@ -94,3 +106,23 @@ def test_a_frontal_bias_is_found_and_its_kinematics_corrected(diagnosed):
     # the corrected impact speed is the scenario's (the bias drifts the record's)
     assert d["corrected_kinematics"]["impact_speed_mps"] == pytest.approx(sc.speed_mps,
                                                                           abs=0.05)
+
+
+def test_an_early_clock_is_found_and_its_kinematics_corrected(diagnosed):
+    """The baseline element, fitted from the stated contact, is distorted by a clock that
+    is early: the clock's early starts are screened with the element following them (at
+    the reference element they fit worse than none), and their fit stays early."""
+    sc, rep = diagnosed["early clock, no soft onset"]
+    d = rep["diagnosis"]
+    true_s = sc.effects["time_offset"]["offset_s"]
+    assert true_s < -0.002
+    assert _crash_phase(rep)[:1] == ["time_offset"]
+    assert d["final_model"]["params"]["time_offset.offset_s"] == pytest.approx(true_s,
+                                                                                abs=0.5e-3)
+    assert d["after"]["rmse_accel_g"] < 0.8 * d["before"]["rmse_accel_g"]
+    # the clock moves the stated contact, and with it where the exit is read: corrected, the
+    # exit angle is the generator's (the record's own is 0.3 degrees off)
+    true_angle = truths["early clock, no soft onset"]["exit_angle_deg"]
+    corrected = d["corrected_kinematics"]["planar"]["exit_angle_deg"]
+    measured = rep["kinematics"]["planar"]["exit_angle_deg"]
+    assert abs(corrected - true_angle) < 0.1 < abs(measured - true_angle)

@@ -62,21 +62,34 @@ def unpack(q: np.ndarray, specs, k0: float, c_ref: float, mass: float):
     return k, c, {nm: fx.effect(nm).complete(p, mass) for nm, p in eff.items()}
 
 
+#: the (k, c) factors a start screened with the element following tries first
+SCREEN_K_FACTORS, SCREEN_C_FACTORS = (0.88, 1.0, 1.12), (0.8, 1.0, 1.2)
+
+
 def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, c0: float, *,
                   starts: Sequence[Mapping[str, float]] | None = None, max_nfev: int = 60,
-                  context: Sequence[str] = (), refit_screen: bool = False) -> CandidateFit:
+                  context: Sequence[str] = (), refit_screen: bool | Sequence[bool] = False,
+                  limits: Mapping[str, tuple[float, float]] | None = None,
+                  screen_grid: bool = False) -> CandidateFit:
     """Fit the baseline element and the effects ``names`` (on top of ``context``) from
     ``starts``. ``refit_screen``: on a screened problem, each start's (k, c) first follows its
     effect values (a few evaluations) before the starts are compared: an effect that takes
     force away (a soft onset) fits worse than none at the reference (k, c) and far better
-    once they follow it."""
+    once they follow it; a sequence says it per start. ``limits``: narrower bounds
+    (physical units) of parameters of ``names``, by parameter name. ``screen_grid``: the
+    element of a start screened with it following tries a coarse (k, c) grid first."""
     t_start = time.perf_counter()
     data = p.data
     k_sc = k_ref(data, k0)
     c_ref = max(c0, 0.05 * 2.0 * math.sqrt(k_sc * data.mass_kg))
     specs = candidate_specs(tuple(context) + tuple(names), data, k0, c0, p.baseline)
-    lo = np.array([0.05 * k0 / k_sc, 0.0] + [0.0] * len(specs))
-    hi = np.array([20.0, 20.0] + [1.0] * len(specs))
+    limits = limits or {}
+    lo = np.array([0.05 * k0 / k_sc, 0.0] + [to_unit(s, limits[s.name][0])
+                                             if nm in names and s.name in limits else 0.0
+                                             for nm, s in specs])
+    hi = np.array([20.0, 20.0] + [to_unit(s, limits[s.name][1])
+                                  if nm in names and s.name in limits else 1.0
+                                  for nm, s in specs])
     start_list = list(starts) if starts else [{}]
 
     def fun(q):
@@ -91,8 +104,10 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
         return np.clip(q0, lo + 1e-9, hi - 1e-9)
 
     q_starts = [q_start(st) for st in start_list]
+    refit = (list(refit_screen) if isinstance(refit_screen, Sequence)
+             else [bool(refit_screen)] * len(start_list))
     nfev = 0
-    if len(q_starts) > 1 and p.screen_starts:
+    if p.screen_starts and (len(q_starts) > 1 or (screen_grid and any(refit))):
         # expensive models: optimise from the best start only (one simulation per start).
         # The effect at its neutral values (the reference model) is screened too, so that a
         # fit never ends worse than the model it extends when every start is far off.
@@ -100,11 +115,18 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
         q_starts.append(q_start({**start_list[0], **own}))
         costs = []
         for i, q0 in enumerate(q_starts):
-            if refit_screen and i < len(q_starts) - 1:
+            if i < len(start_list) and refit[i]:
                 def kc(x, q0=q0):
                     return fun(np.concatenate([x, q0[2:]]))
-                short = least_squares(kc, q0[:2], bounds=(lo[:2], hi[:2]), method="trf",
-                                      x_scale="jac", diff_step=1e-4, max_nfev=6)
+                # the planar objective has cliffs in (k, c) (a tail slap that comes or goes)
+                # on which a local step from the reference can stall
+                grid = [np.clip(q0[:2] * (gk, gc), lo[:2] + 1e-9, hi[:2] - 1e-9)
+                        for gk in SCREEN_K_FACTORS for gc in SCREEN_C_FACTORS] \
+                    if screen_grid else [q0[:2]]
+                gcost = [float(r @ r) for r in map(kc, grid)] if screen_grid else [0.0]
+                nfev += len(grid) if screen_grid else 0
+                short = least_squares(kc, grid[int(np.argmin(gcost))], bounds=(lo[:2], hi[:2]),
+                                      method="trf", x_scale="jac", diff_step=1e-4, max_nfev=6)
                 nfev += short.nfev
                 q_starts[i] = q0 = np.concatenate([short.x, q0[2:]])
                 costs.append(2.0 * float(short.cost))

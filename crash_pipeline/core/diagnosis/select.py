@@ -92,10 +92,17 @@ def _single_fit(p: FitProblem | PlanarFitProblem, noise: Any, nm: str, ref: Cand
     carried = {s: v for e in context for s, v in ref.params[e].items()}
     starts = [carried | st for st in (effect.starts(scale, ring) or [{}])]
     # vehicle physics has the benefit of the doubt: its starts are screened with the
-    # element following them, a sensor effect's at the reference (docs/decisions.md)
-    f = fit_candidate(p, noise, (nm,), ref.k_n_per_m, ref.c_ns_per_m, starts=starts,
-                      max_nfev=effect.max_nfev, context=context,
-                      refit_screen=not effect.is_sensor_effect)
+    # element following them, a sensor effect's at the reference unless nothing in the
+    # car looks like it there (docs/decisions.md)
+    groups: dict[tuple, list[dict[str, float]]] = {}
+    for st in starts:
+        key = (effect.screen_with_element(st), tuple(sorted(effect.start_limits(st).items())))
+        groups.setdefault(key, []).append(st)
+    f = min((fit_candidate(p, noise, (nm,), ref.k_n_per_m, ref.c_ns_per_m, starts=group,
+                           max_nfev=effect.max_nfev, context=context,
+                           refit_screen=screened, limits=dict(limits),
+                           screen_grid=effect.is_sensor_effect)
+             for (screened, limits), group in groups.items()), key=lambda g: g.chi2)
     information_criterion(f, ref, noise)
     check(p, noise, f, ref, min_effect_sigma)
     f.rms_accel_g = event_rms_g(p, p.model60(f.k_n_per_m, f.c_ns_per_m, f.params))

@@ -133,6 +133,18 @@ class Effect:
         (a sensor effect is then not blamed while one of them explains the record too)."""
         return ()
 
+    def screen_with_element(self, start: Mapping[str, float]) -> bool:
+        """Whether a start of this effect is screened with the baseline element following it
+        (a short k, c fit) rather than at the reference element: vehicle physics is, a sensor
+        effect is not (it is blamed only on evidence that the car's physics was given every
+        chance to explain; docs/decisions.md, Screening)."""
+        return not self.is_sensor_effect
+
+    def start_limits(self, start: Mapping[str, float]) -> dict[str, tuple[float, float]]:
+        """Narrower bounds (by parameter name) for the fit from ``start``: a start screened
+        on terms the others are not keeps to its own side (none: the specs' bounds)."""
+        return {}
+
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
         """Effect-specific physics: (message, fatal) pairs."""

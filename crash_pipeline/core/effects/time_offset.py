@@ -36,6 +36,16 @@ class TimeOffset(Effect):
         # v0 tau of crush does the same but for the first milliseconds' shape
         return ("soft_onset",) if params.get("offset_s", 0.0) > 0.0 else ()
 
+    def screen_with_element(self, start: Mapping[str, float]) -> bool:
+        # an early clock (the pulse starts before the stated contact) has no look-alike in
+        # the car, and the baseline element, fitted from the stated contact, is distorted by
+        # it: its starts are screened with the element following
+        return start.get("offset_s", 0.0) < 0.0
+
+    def start_limits(self, start: Mapping[str, float]) -> dict[str, tuple[float, float]]:
+        # ... and its fit stays an early clock: a late one has to win at the reference
+        return {"offset_s": (-0.015, 0.0)} if start.get("offset_s", 0.0) < 0.0 else {}
+
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
         if abs(params["offset_s"]) > 0.0145:
