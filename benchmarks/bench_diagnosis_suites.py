@@ -1,7 +1,7 @@
 """The randomised oblique and frontal suites of the bench, diagnosed blind.
 
 Run: .venv/bin/python benchmarks/bench_diagnosis_suites.py [--oblique N] [--frontal N]
-     [--clean N] [--seed S] [--json OUT]
+     [--clean N] [--seed S] [--no-onset] [--json OUT]
 
 Each case (``crash_pipeline.bench.suites``: oblique barrier tests 20-30 m/s, 15-25 deg,
 900-1800 kg; frontal tests with a rolling resistance after separation in every case; clean
@@ -16,12 +16,15 @@ background physics, ``rolling_resistance`` and a ``soft_onset``, is allowed), se
 selected where the label is vehicle physics (must be 0), selections that fit worse than the
 baseline (must be 0), the median after/before acceleration RMSE, the planar exit speed and
 angle errors against the truth (corrected kinematics when a sensor effect was selected) and
-the wall time.
+the wall time. ``--no-onset``: the same cases without the generator's smooth force onset
+(every suite case has one; a generator we did not write need not), so that a soft onset found
+is an error there.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -110,25 +113,37 @@ def run_suite(name: str, cases, out: Path) -> dict:
     return {"summary": summary, "rows": rows}
 
 
+def without_onset(cases):
+    """``cases`` without the smooth force onset (nor its listing as background physics)."""
+    for sc in cases:
+        case = dict(sc.case)
+        case["background"] = [b for b in case.get("background", []) if b != "soft_onset"]
+        yield dataclasses.replace(sc, onset_m=0.0, case=case)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--oblique", type=int, default=9)
     ap.add_argument("--frontal", type=int, default=8)
     ap.add_argument("--clean", type=int, default=0)
     ap.add_argument("--seed", type=int, default=7100)
+    ap.add_argument("--no-onset", action="store_true",
+                    help="the cases without the generator's smooth force onset")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     out = {}
+    vary = without_onset if args.no_onset else list
     with tempfile.TemporaryDirectory() as tmp:
         if args.oblique:
-            out["oblique"] = run_suite("oblique", suites.oblique_suite(args.oblique, args.seed),
-                                       Path(tmp))
+            out["oblique"] = run_suite(
+                "oblique", vary(suites.oblique_suite(args.oblique, args.seed)), Path(tmp))
         if args.clean:
             out["oblique_clean"] = run_suite(
-                "oblique_clean", suites.oblique_clean_suite(args.clean, args.seed), Path(tmp))
+                "oblique_clean", vary(suites.oblique_clean_suite(args.clean, args.seed)),
+                Path(tmp))
         if args.frontal:
-            out["frontal"] = run_suite("frontal", suites.frontal_suite(args.frontal, args.seed),
-                                       Path(tmp))
+            out["frontal"] = run_suite(
+                "frontal", vary(suites.frontal_suite(args.frontal, args.seed)), Path(tmp))
     if args.json:
         args.json.write_text(json.dumps(out, indent=1))
     return 0

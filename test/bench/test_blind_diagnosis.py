@@ -33,6 +33,9 @@ CASES = {
     # the suite's clock case without the generator's soft onset: the pulse starts 2.8 ms
     # before the stated contact, which no vehicle physics does
     "early clock, no soft onset": ("oblique", 7300, 2, {"onset_m": 0.0}),
+    # a clean test (drag, geometry estimated) without the soft onset: its misfit reads as a
+    # 1.2 +- 0.3 cm lever arm, not clearly beyond the 1 cm a position is stated to
+    "clean, no soft onset, no geometry stated": ("oblique", 7700, 36, {"onset_m": 0.0}),
 }
 
 
@@ -72,11 +75,14 @@ def test_no_selection_fits_worse_and_no_sensor_is_blamed_for_the_car(diagnosed, 
 
 
 @pytest.mark.parametrize("name", ["clean, no geometry stated", "clean, no geometry stated, 2",
-                                  "clean with a drag, no geometry stated", "frontal clean"])
+                                  "clean with a drag, no geometry stated", "frontal clean",
+                                  "clean, no soft onset, no geometry stated"])
 def test_a_clean_test_selects_no_crash_phase_or_sensor_effect(diagnosed, name):
     sc, rep = diagnosed[name]
     assert sc.case["label"] == "clean"
     assert _crash_phase(rep) == []
+    if sc.onset_m == 0.0:                    # then a soft onset found is an error too
+        assert "soft_onset" not in rep["diagnosis"]["selected"]
     assert rep["diagnosis"]["baseline"] == ("planar_contact" if sc.model == "planar"
                                             else "kelvin")
 

@@ -159,6 +159,26 @@ def test_a_lever_arm_within_the_mounting_tolerance_is_not_a_finding():
     assert lever.physics_checks({"offset_x_m": 0.03, "offset_y_m": 0.0}, sc) == []
 
 
+def test_a_sensor_error_must_clear_its_tolerance_by_more_than_its_standard_error():
+    # the clean oblique test 7700/36 without the generator's soft onset: a lever arm of
+    # 1.18 cm (x 0.89 +- 0.40, y 0.78 +- 0.15 cm) against a 1 cm mounting tolerance
+    lever = fx.effect("sensor_lever_arm")
+    arm = {"offset_x_m": 0.0089, "offset_y_m": 0.0078}
+    why = lever.tolerance_check(arm, {"offset_x_m": 0.0040, "offset_y_m": 0.0015})
+    assert why is not None and "1.2 ± 0.3 cm" in why
+    assert lever.tolerance_check(arm, {"offset_x_m": 0.0005, "offset_y_m": 0.0005}) is None
+    # far beyond the tolerance, a large error does not matter; within it, the physics
+    # check says so (above), not this one
+    assert lever.tolerance_check({"offset_x_m": 0.05, "offset_y_m": 0.0},
+                                 {"offset_x_m": 0.03, "offset_y_m": 0.03}) is None
+    assert lever.tolerance_check({"offset_x_m": 0.005, "offset_y_m": 0.0},
+                                 {"offset_x_m": 0.01, "offset_y_m": 0.01}) is None
+    clock = fx.effect("time_offset")
+    assert clock.tolerance_check({"offset_s": 0.00106}, {"offset_s": 0.0002}) is not None
+    assert clock.tolerance_check({"offset_s": -0.003}, {"offset_s": 0.0002}) is None
+    assert clock.tolerance_check({"offset_s": 0.0012}, {}) is not None   # undetermined
+
+
 def test_an_offset_too_small_to_move_the_velocity_is_not_a_finding():
     bias = fx.effect("accel_bias")
     sc = fx.scale(K, C, M, V0, 0.5, "planar_contact")

@@ -119,6 +119,11 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
         for message, fatal in effect.physics_checks(vals, sc):
             checks.append(message)
             ok = ok and not fatal
+        errors = {k.split(".", 1)[1]: v for k, v in fit.standard_errors.items()
+                  if k.startswith(nm + ".")}
+        if ok and (why := effect.tolerance_check(vals, errors)) is not None:
+            checks.append(why)
+            ok = False
         # the effect's own contribution, in noise units
         m_on, m_off = with_and_without(p, fit, nm)
         size = contribution_sigma(p, noise, m_on, m_off)

@@ -145,6 +145,12 @@ class Effect:
         on terms the others are not keeps to its own side (none: the specs' bounds)."""
         return {}
 
+    def tolerance_check(self, params: Mapping[str, float], errors: Mapping[str, float]
+                        ) -> str | None:
+        """Why a sensor error of ``params`` (standard errors ``errors``, by parameter name)
+        is not clearly beyond what the record's stated set-up allows (None: it is)."""
+        return None
+
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
         """Effect-specific physics: (message, fatal) pairs."""

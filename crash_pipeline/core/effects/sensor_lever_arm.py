@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -78,6 +79,17 @@ class SensorLeverArm(Effect):
                      f"{MOUNTING_TOLERANCE_M * 100:.0f} cm "
                      "a sensor position is stated to: not a finding", True)]
         return []
+
+    def tolerance_check(self, params: Mapping[str, float], errors: Mapping[str, float]
+                        ) -> str | None:
+        x, y = float(params["offset_x_m"]), float(params["offset_y_m"])
+        off = math.hypot(x, y)
+        se = math.hypot(x * errors.get("offset_x_m", math.inf),
+                        y * errors.get("offset_y_m", math.inf)) / off if off > 0.0 else math.inf
+        if off - se < MOUNTING_TOLERANCE_M <= off:
+            return (f"lever arm {off * 100:.1f} ± {se * 100:.1f} cm: not clearly beyond the "
+                    f"{MOUNTING_TOLERANCE_M * 100:.0f} cm a sensor position is stated to")
+        return None
 
     def mirror(self, params: Mapping[str, float]) -> dict[str, float]:
         return {k: -float(v) if k == "offset_y_m" else float(v) for k, v in params.items()}

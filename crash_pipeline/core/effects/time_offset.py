@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 from crash_pipeline.core.effects.base import MEASUREMENT, Effect, ParamSpec, TestScale
@@ -45,6 +46,15 @@ class TimeOffset(Effect):
     def start_limits(self, start: Mapping[str, float]) -> dict[str, tuple[float, float]]:
         # ... and its fit stays an early clock: a late one has to win at the reference
         return {"offset_s": (-0.015, 0.0)} if start.get("offset_s", 0.0) < 0.0 else {}
+
+    def tolerance_check(self, params: Mapping[str, float], errors: Mapping[str, float]
+                        ) -> str | None:
+        tau, se = abs(float(params["offset_s"])), errors.get("offset_s", math.inf)
+        if tau - se < CONTACT_TOLERANCE_S <= tau:
+            return (f"time offset {params['offset_s'] * 1e3:+.2f} ± {se * 1e3:.2f} ms: not "
+                    f"clearly beyond the {CONTACT_TOLERANCE_S * 1e3:.0f} ms a contact instant "
+                    "is known to")
+        return None
 
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
