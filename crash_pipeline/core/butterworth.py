@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from crash_pipeline.core.cfc import second_order_filter
+from crash_pipeline.core.cfc import annex_a_section, second_order_filter
 
 
 def butter2(cutoff_hz: float, sample_rate_hz: float, btype: str = "low"
@@ -28,16 +28,17 @@ def butter2(cutoff_hz: float, sample_rate_hz: float, btype: str = "low"
     if not 0.0 < cutoff_hz < 0.5 * sample_rate_hz:
         raise ValueError(f"cut-off {cutoff_hz:g} Hz must lie in (0, {0.5 * sample_rate_hz:g})"
                          " Hz (below Nyquist)")
-    wa = math.tan(math.pi * cutoff_hz / sample_rate_hz)
-    den = 1.0 + math.sqrt(2.0) * wa + wa * wa
-    a = np.array([1.0, 2.0 * (wa * wa - 1.0) / den, (1.0 - math.sqrt(2.0) * wa + wa * wa) / den])
+    if btype not in ("low", "high"):
+        raise ValueError(f"btype must be 'low' or 'high', got {btype!r}")
+    # the low-pass is ISO 6487 Annex A's section with the cut-off as its F6 (one pass is
+    # -3 dB there, the Annex's forward-backward -6 dB); the high-pass has the same poles and
+    # the prototype's zeros at s = 0 (b ∝ [1, -2, 1], unit gain at Nyquist)
+    b, a = annex_a_section(cutoff_hz, sample_rate_hz)
     if btype == "low":
-        b0 = wa * wa / den
-        return np.array([b0, 2.0 * b0, b0]), a
-    if btype == "high":
-        b0 = 1.0 / den
-        return np.array([b0, -2.0 * b0, b0]), a
-    raise ValueError(f"btype must be 'low' or 'high', got {btype!r}")
+        return b, a
+    wa = math.tan(math.pi * cutoff_hz / sample_rate_hz)
+    b0 = 1.0 / (1.0 + math.sqrt(2.0) * wa + wa * wa)
+    return np.array([b0, -2.0 * b0, b0]), a
 
 
 def steady_state(b: np.ndarray, a: np.ndarray) -> np.ndarray:

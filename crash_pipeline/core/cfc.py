@@ -119,7 +119,13 @@ def cfc_coefficients(sample_rate_hz: float, cfc: int) -> tuple[np.ndarray, np.nd
     Raises ``ValueError`` for an unknown class or a design frequency at or above Nyquist.
     """
     f6 = _check_rate_and_class(sample_rate_hz, cfc)
-    wa = math.tan(math.pi * f6 / float(sample_rate_hz))
+    return annex_a_section(f6, sample_rate_hz)
+
+
+def annex_a_section(f6_hz: float, sample_rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """The Annex A design above for a given -6 dB frequency ``f6_hz`` (any, not only a CFC
+    class's: ``core.butterworth`` designs its low-pass with it); unchecked."""
+    wa = math.tan(math.pi * float(f6_hz) / float(sample_rate_hz))
     den = 1.0 + math.sqrt(2.0) * wa + wa * wa
     b0 = wa * wa / den
     a1 = -2.0 * (wa * wa - 1.0) / den

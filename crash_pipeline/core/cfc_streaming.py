@@ -29,6 +29,15 @@ from crash_pipeline.core.cfc import (
 __all__ = ["StreamingCFC"]
 
 
+def window_samples(sample_rate_hz: float, cfc: int,
+                   decay_tolerance: float | None = None) -> int:
+    """L of ``StreamingCFC(sample_rate_hz, cfc, decay_tolerance=...)`` without building one:
+    the backward pass's run-in, from the class's coefficients alone (None: its default)."""
+    _check_rate_and_class(sample_rate_hz, cfc)
+    tol = StreamingCFC._RAMP_TOL if decay_tolerance is None else float(decay_tolerance)
+    return _decay_length(cfc_coefficients(float(sample_rate_hz), int(cfc))[1], tol)
+
+
 def _decay_length(a: np.ndarray, tol: float) -> int:
     """Smallest L with ||A^n||_2 <= tol for all n >= L, A the DF-II-T zero-input matrix.
 

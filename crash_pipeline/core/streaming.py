@@ -31,16 +31,17 @@ class CFCBank:
         with a shorter look-ahead, for more backward passes (at 100-sample blocks, CFC 60 at
         10 kHz: ~8 per sample, a look-ahead of 786 samples instead of 1373)."""
         from crash_pipeline.core.cfc import StreamingCFC
+        from crash_pipeline.core.cfc_streaming import window_samples
 
         self.classes = tuple(int(c) for c in classes)
         self.n_channels = int(n_channels)
         self._filters = {}
         for c in self.classes:
-            f = StreamingCFC(sample_rate_hz, c, decay_tolerance=decay_tolerance)
-            if block_samples is not None and 1 <= int(block_samples) < f.window_samples:
-                f = StreamingCFC(sample_rate_hz, c, decay_tolerance=decay_tolerance,
-                                 hop_samples=int(block_samples))
-            self._filters[c] = f
+            small = block_samples is not None and 1 <= int(block_samples) < window_samples(
+                sample_rate_hz, c, decay_tolerance)
+            self._filters[c] = StreamingCFC(
+                sample_rate_hz, c, decay_tolerance=decay_tolerance,
+                hop_samples=int(block_samples) if small else None)  # type: ignore[arg-type]
         self._pending = {c: np.empty((self.n_channels, 0)) for c in self.classes}
 
     @property

@@ -475,3 +475,13 @@ def test_cfc_bank_small_blocks_release_every_block_and_equal_the_record_filter(b
         got = np.concatenate([o[cfc] for o in outs] + [tail[cfc]], axis=1)
         want = cfc_filter(x, fs, cfc, axis=-1)
         assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(x))
+
+
+@pytest.mark.parametrize("tol", [None, 2e-7, 1e-15])
+@pytest.mark.parametrize("cfc", [60, 180, 600, 1000])
+def test_window_samples_is_the_streaming_filter_s_own(cfc, tol):
+    from crash_pipeline.core.cfc_streaming import window_samples
+
+    fs = 10_000.0
+    built = StreamingCFC(fs, cfc) if tol is None else StreamingCFC(fs, cfc, decay_tolerance=tol)
+    assert window_samples(fs, cfc, tol) == built.window_samples
