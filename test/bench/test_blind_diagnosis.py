@@ -36,6 +36,9 @@ CASES = {
     # a clean test (drag, geometry estimated) without the soft onset: its misfit reads as a
     # 1.2 +- 0.3 cm lever arm, not clearly beyond the 1 cm a position is stated to
     "clean, no soft onset, no geometry stated": ("oblique", 7700, 36, {"onset_m": 0.0}),
+    # the drag case in a 6 s record: its drag after the crash was taken for a 0.91 m/s^2
+    # bias, with a drag before contact of 0.96 m/s^2 cancelling the bias in the approach
+    "rolling resistance, 6 s record": ("oblique", 7100, 2, {"n_samples": 60_000}),
 }
 
 
@@ -92,6 +95,15 @@ def test_a_drag_after_the_crash_is_named_as_a_drag(diagnosed):
     assert "rolling_resistance" in rep["diagnosis"]["selected"]
     assert _crash_phase(rep) == []
     assert "corrected_kinematics" not in rep["diagnosis"]
+
+
+def test_a_drag_in_a_long_record_is_not_taken_for_a_bias(diagnosed):
+    _, rep = diagnosed["rolling resistance, 6 s record"]
+    d = rep["diagnosis"]
+    assert "rolling_resistance" in d["selected"]
+    assert "accel_bias" not in d["selected"]
+    bias = next(c for c in d["effects"] if c["name"] == "accel_bias")
+    assert any("rest before contact does not show it" in m for m in bias["checks"])
 
 
 def test_barrier_friction_is_found_first_near_its_truth(diagnosed):

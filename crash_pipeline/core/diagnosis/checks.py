@@ -140,6 +140,17 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                 checks.append(f"{nm}: the rest before contact contradicts it (chi2_eff "
                               f"+{-before:.1f} there): a sensor error shows in the rest too")
                 ok = False
+            if effect.shows_at_rest and base.effects:
+                # an offset reads the same before contact, in the crash and after; fitted on
+                # top of a drag, a drag before contact grown to cancel it can hide that the
+                # approach does not show it: there it must fit better than the drag alone
+                m_ref = p.model60(base.k_n_per_m, base.c_ns_per_m, base.params)
+                gain = rest_gain(p, noise, m_on, m_ref, p.t_fit < -REST_MARGIN_S)
+                if gain < 0.0:
+                    checks.append(f"{nm}: the rest before contact does not show it (chi2_eff "
+                                  f"{gain:+.1f} there against the drag alone): a drag before "
+                                  "contact cancels it")
+                    ok = False
             if effect.shows_at_rest:
                 gain = rest_gain(p, noise, m_on, m_off, free_of_contact(p))
                 if gain < REST_EVIDENCE:
