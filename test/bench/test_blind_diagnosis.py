@@ -39,6 +39,11 @@ CASES = {
     # the drag case in a 6 s record: its drag after the crash was taken for a 0.91 m/s^2
     # bias, with a drag before contact of 0.96 m/s^2 cancelling the bias in the approach
     "rolling resistance, 6 s record": ("oblique", 7100, 2, {"n_samples": 60_000}),
+    # the drag case sampled at 20 kHz: a 7.3 cm lever arm fitted with the drag bent the drag
+    # (after the crash 1.35 instead of 1.61 m/s^2); against the drag alone it fits the free
+    # phases worse
+    "rolling resistance, 20 kHz": ("oblique", 7100, 2, {"sample_rate_hz": 20_000.0,
+                                                        "n_samples": 66_016}),
 }
 
 

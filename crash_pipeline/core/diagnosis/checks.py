@@ -152,7 +152,14 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                                   "contact cancels it")
                     ok = False
             if effect.shows_at_rest:
-                gain = rest_gain(p, noise, m_on, m_off, free_of_contact(p))
+                free = free_of_contact(p)
+                gain = rest_gain(p, noise, m_on, m_off, free)
+                if base.effects:
+                    # and against the reference: the effect's own fit may have bent the drag
+                    # it is fitted with, which then explains the free phases worse without it
+                    gain = min(gain, rest_gain(
+                        p, noise, m_on, p.model60(base.k_n_per_m, base.c_ns_per_m, base.params),
+                        free))
                 if gain < REST_EVIDENCE:
                     checks.append(f"{nm}: where the car is free of the barrier it explains "
                                   f"only {gain:.1f} of chi2_eff (needs {REST_EVIDENCE:g}): "
