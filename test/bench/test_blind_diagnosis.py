@@ -44,6 +44,9 @@ CASES = {
     # phases worse
     "rolling resistance, 20 kHz": ("oblique", 7100, 2, {"sample_rate_hz": 20_000.0,
                                                         "n_samples": 66_016}),
+    # a clean test whose record starts 4 ms before contact: no rest in which an offset could
+    # be told from the drag, which a -0.21 m/s^2 bias had replaced
+    "clean, 4 ms before contact": ("oblique", 7100, 1, {"contact_time_s": 0.004}),
 }
 
 
@@ -84,7 +87,8 @@ def test_no_selection_fits_worse_and_no_sensor_is_blamed_for_the_car(diagnosed, 
 
 @pytest.mark.parametrize("name", ["clean, no geometry stated", "clean, no geometry stated, 2",
                                   "clean with a drag, no geometry stated", "frontal clean",
-                                  "clean, no soft onset, no geometry stated"])
+                                  "clean, no soft onset, no geometry stated",
+                                  "clean, 4 ms before contact"])
 def test_a_clean_test_selects_no_crash_phase_or_sensor_effect(diagnosed, name):
     sc, rep = diagnosed[name]
     assert sc.case["label"] == "clean"

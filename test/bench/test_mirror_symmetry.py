@@ -2,47 +2,29 @@
 path for a barrier on the car's right (a negative impact angle), which the bench's oblique
 generator does not make (it puts the barrier on the left).
 
-The mirror of a recorded test in the vehicle's x-z plane: y -> -y for the accelerations and
-the sensor positions, the yaw rate (a pseudo-vector's z component) changes sign, and so does
-the impact angle. The physics is the same, so every figure must be: the selection, the fits,
-the exit speed and the exit angle (measured from the barrier face, whichever side it is on);
-a lever arm's y changes sign with the sensor positions.
+The mirror of a recorded test in the vehicle's x-z plane (``bench.variants.mirrored``): y -> -y
+for the accelerations and the sensor positions, the yaw rate (a pseudo-vector's z component)
+changes sign, and so does the impact angle. The physics is the same, so every figure must
+be: the selection, the fits, the exit speed and the exit angle (measured from the barrier
+face, whichever side it is on); a lever arm's y changes sign with the sensor positions.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
-import numpy as np
 import pytest
 
 from crash_pipeline.bench import suites
 from crash_pipeline.bench.export import truth_path, write_synthetic_test
 from crash_pipeline.bench.generate import generate
+from crash_pipeline.bench.variants import mirrored
 from crash_pipeline.workflow.analyze import analyze_test
-
-
-def _mirrored(test):
-    a1, a2 = np.array(test.accel1_mps2), np.array(test.accel2_mps2)
-    a1[:, 1] *= -1.0
-    a2[:, 1] *= -1.0
-    gyro = np.array(test.gyro_radps).reshape(len(test.t_s), -1)
-    assert gyro.shape[1] == 3                       # x, y, z: x and z change sign
-    gyro[:, [0, 2]] *= -1.0
-    p = dict(test.params)
-    p["impact_angle_deg"] = -float(p["impact_angle_deg"])
-    for key in ("sensor1_position_m", "sensor2_position_m"):
-        x, y, z = p[key]
-        p[key] = (x, -y, z)
-    return dataclasses.replace(test, accel1_mps2=a1, accel2_mps2=a2,
-                               gyro_radps=gyro.reshape(np.shape(test.gyro_radps)), params=p)
 
 
 @pytest.fixture(scope="module")
 def reports(tmp_path_factory):
     test = generate(suites.oblique_case(7100, 0))           # a lever arm, found (blind suite)
     out = {}
-    for side, t in (("left", test), ("right", _mirrored(test))):
+    for side, t in (("left", test), ("right", mirrored(test))):
         bag = write_synthetic_test(t, tmp_path_factory.mktemp(side) / "test")
         truth_path(bag).unlink()
         out[side] = analyze_test(bag).report

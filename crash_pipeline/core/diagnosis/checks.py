@@ -11,6 +11,7 @@ from crash_pipeline.core import effects as fx
 from crash_pipeline.core.diagnosis.data import CandidateFit, Noise
 from crash_pipeline.core.diagnosis.fitting import is_log, test_scale
 from crash_pipeline.core.diagnosis.problem import FitProblem
+from crash_pipeline.core.effects.base import REST_MARGIN_S
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 
 
@@ -36,8 +37,6 @@ def contribution_sigma(p: FitProblem, noise: Noise, m_on: np.ndarray, m_off: np.
 #: effective chi^2 (3 sigma of one) that a sensor effect must gain where the car is free of
 #: the barrier, and may not lose in the rest before contact
 REST_EVIDENCE = 9.0
-#: the rest before contact ends this far before it (the CFC 60 filter's reach of the pulse)
-REST_MARGIN_S = 0.01
 #: free of the barrier: resultant CFC 60 acceleration of the record below this (5 ms mean)
 FREE_G = 0.3
 

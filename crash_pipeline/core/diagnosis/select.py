@@ -24,7 +24,7 @@ from crash_pipeline.core.diagnosis.fitting import (
 from crash_pipeline.core.diagnosis.holdout import holdout_check
 from crash_pipeline.core.diagnosis.planar import PlanarDiagnosisData, PlanarFitProblem
 from crash_pipeline.core.diagnosis.problem import FitProblem
-from crash_pipeline.core.effects.base import ENVIRONMENT
+from crash_pipeline.core.effects.base import ENVIRONMENT, MIN_REST_S, REST_MARGIN_S
 from crash_pipeline.errors import CrashInputError
 
 
@@ -109,17 +109,25 @@ def _single_fit(p: FitProblem | PlanarFitProblem, noise: Any, nm: str, ref: Cand
     return f, p.n_sims
 
 
+def _rest_before_contact_s(p: FitProblem | PlanarFitProblem) -> float:
+    """How much of the record lies before contact, clear of the filter's reach of the pulse."""
+    return max(0.0, -REST_MARGIN_S - float(p.t[0])) if p.t.size else 0.0
+
+
 def _judged_fit(task: _Judged) -> tuple[CandidateFit, int]:
     """A crash-phase single, on top of the drag when one was found (``task.on_drag``)."""
     t = task
     f, n = _single_fit(t.p, t.noise, t.name, t.ref, t.context, t.scale, t.ring,
                        t.min_effect_sigma)
-    if t.on_drag and fx.effect(t.name).shows_at_rest and all(
+    if t.on_drag and fx.effect(t.name).shows_at_rest and _rest_before_contact_s(t.p) >= \
+            MIN_REST_S and all(
             contribution_sigma(t.p, t.noise, *with_and_without(t.p, f, e)) < t.min_effect_sigma
             for e in t.context):
         # a sensor offset and a drag before contact read alike in the rest before it:
         # when, on top of the drag, the offset takes the drag's place (the drag adds less
-        # than the noise there), the offset is judged without the drag too
+        # than the noise there), the offset is judged without the drag too. Not when the
+        # record has no such rest: an offset along the heading and a drag after the crash
+        # then read alike everywhere, and the drag, found first, stays
         alone, n_alone = _single_fit(t.p, t.noise, t.name, t.base, (), t.scale, t.ring,
                                      t.min_effect_sigma)
         n += n_alone

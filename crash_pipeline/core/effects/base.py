@@ -57,6 +57,13 @@ class Signals:
     yaw_acc_radps2: np.ndarray | None = None
 
 
+#: the rest before contact that a diagnosis reads ends this far before it (the CFC 60 filter's
+#: reach of the pulse)
+REST_MARGIN_S = 0.01
+#: the least rest before contact, clear of that reach, in which an offset can be seen
+MIN_REST_S = 0.005
+
+
 class Effect:
     """Base class of the catalogue. Subclasses set the class attributes and override what
     applies to them; the defaults are the neutral behaviour (no term)."""
