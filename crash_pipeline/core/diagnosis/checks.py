@@ -139,11 +139,13 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                 checks.append(f"{nm}: the rest before contact contradicts it (chi2_eff "
                               f"+{-before:.1f} there): a sensor error shows in the rest too")
                 ok = False
-            if effect.shows_at_rest and base.effects:
+            # on top of a drag: the drag alone, which the effect's own fit may have bent
+            m_ref = p.model60(base.k_n_per_m, base.c_ns_per_m, base.params) \
+                if effect.shows_at_rest and base.effects else None
+            if m_ref is not None:
                 # an offset reads the same before contact, in the crash and after; fitted on
                 # top of a drag, a drag before contact grown to cancel it can hide that the
                 # approach does not show it: there it must fit better than the drag alone
-                m_ref = p.model60(base.k_n_per_m, base.c_ns_per_m, base.params)
                 gain = rest_gain(p, noise, m_on, m_ref, p.t_fit < -REST_MARGIN_S)
                 if gain < 0.0:
                     checks.append(f"{nm}: the rest before contact does not show it (chi2_eff "
@@ -153,12 +155,10 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
             if effect.shows_at_rest:
                 free = free_of_contact(p)
                 gain = rest_gain(p, noise, m_on, m_off, free)
-                if base.effects:
-                    # and against the reference: the effect's own fit may have bent the drag
-                    # it is fitted with, which then explains the free phases worse without it
-                    gain = min(gain, rest_gain(
-                        p, noise, m_on, p.model60(base.k_n_per_m, base.c_ns_per_m, base.params),
-                        free))
+                if m_ref is not None:
+                    # and against the drag alone: switched off, the effect leaves the drag
+                    # its own fit bent, which explains the free phases worse than the drag did
+                    gain = min(gain, rest_gain(p, noise, m_on, m_ref, free))
                 if gain < REST_EVIDENCE:
                     checks.append(f"{nm}: where the car is free of the barrier it explains "
                                   f"only {gain:.1f} of chi2_eff (needs {REST_EVIDENCE:g}): "

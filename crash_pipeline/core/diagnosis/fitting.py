@@ -118,15 +118,17 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
             if i < len(start_list) and refit[i]:
                 def kc(x, q0=q0):
                     return fun(np.concatenate([x, q0[2:]]))
-                # the planar objective has cliffs in (k, c) (a tail slap that comes or goes)
-                # on which a local step from the reference can stall
-                grid = [np.clip(q0[:2] * (gk, gc), lo[:2] + 1e-9, hi[:2] - 1e-9)
-                        for gk in SCREEN_K_FACTORS for gc in SCREEN_C_FACTORS] \
-                    if screen_grid else [q0[:2]]
-                gcost = [float(r @ r) for r in map(kc, grid)] if screen_grid else [0.0]
-                nfev += len(grid) if screen_grid else 0
-                short = least_squares(kc, grid[int(np.argmin(gcost))], bounds=(lo[:2], hi[:2]),
-                                      method="trf", x_scale="jac", diff_step=1e-4, max_nfev=6)
+                x0 = q0[:2]
+                if screen_grid:
+                    # the planar objective has cliffs in (k, c) (a tail slap that comes or
+                    # goes) on which a local step from the reference can stall
+                    grid = [np.clip(x0 * (gk, gc), lo[:2] + 1e-9, hi[:2] - 1e-9)
+                            for gk in SCREEN_K_FACTORS for gc in SCREEN_C_FACTORS]
+                    gcost = [float(r @ r) for r in map(kc, grid)]
+                    nfev += len(grid)
+                    x0 = grid[int(np.argmin(gcost))]
+                short = least_squares(kc, x0, bounds=(lo[:2], hi[:2]), method="trf",
+                                      x_scale="jac", diff_step=1e-4, max_nfev=6)
                 nfev += short.nfev
                 q_starts[i] = q0 = np.concatenate([short.x, q0[2:]])
                 costs.append(2.0 * float(short.cost))

@@ -119,8 +119,8 @@ def _judged_fit(task: _Judged) -> tuple[CandidateFit, int]:
     t = task
     f, n = _single_fit(t.p, t.noise, t.name, t.ref, t.context, t.scale, t.ring,
                        t.min_effect_sigma)
-    if t.on_drag and fx.effect(t.name).shows_at_rest and _rest_before_contact_s(t.p) >= \
-            MIN_REST_S and all(
+    rest = _rest_before_contact_s(t.p) >= MIN_REST_S
+    if t.on_drag and fx.effect(t.name).shows_at_rest and rest and all(
             contribution_sigma(t.p, t.noise, *with_and_without(t.p, f, e)) < t.min_effect_sigma
             for e in t.context):
         # a sensor offset and a drag before contact read alike in the rest before it:
