@@ -47,6 +47,11 @@ CASES = {
     # a clean test whose record starts 4 ms before contact: no rest in which an offset could
     # be told from the drag, which a -0.21 m/s^2 bias had replaced
     "clean, 4 ms before contact": ("oblique", 7100, 1, {"contact_time_s": 0.004}),
+    # a hardening case at 5 kHz without the soft onset: the planar model's own discrepancy
+    # read as a 1.8 cm lever arm, first
+    "hardening, 5 kHz, no soft onset": ("oblique", 7100, 4, {"onset_m": 0.0,
+                                                             "sample_rate_hz": 5_000.0,
+                                                             "n_samples": 16_504}),
 }
 
 

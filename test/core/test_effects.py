@@ -159,6 +159,18 @@ def test_a_lever_arm_within_the_mounting_tolerance_is_not_a_finding():
     assert lever.physics_checks({"offset_x_m": 0.03, "offset_y_m": 0.0}, sc) == []
 
 
+def test_a_lever_arm_at_the_planar_model_s_own_discrepancy_is_not_a_finding():
+    from crash_pipeline.core.effects.sensor_lever_arm import PLANAR_DISCREPANCY_M
+
+    lever = fx.effect("sensor_lever_arm")
+    arm = {"offset_x_m": 0.0152, "offset_y_m": -0.009}          # 1.8 cm (5 kHz 7100/4)
+    planar = fx.scale(K, C, M, V0, 0.5, "planar_contact")
+    assert lever.physics_checks(arm, planar)[0][1] is True
+    assert lever.physics_checks(arm, fx.scale(K, C, M, V0, 0.5, "kelvin")) == []
+    assert lever.physics_checks({"offset_x_m": PLANAR_DISCREPANCY_M * 1.01, "offset_y_m": 0.0},
+                                planar) == []
+
+
 def test_a_sensor_error_must_clear_its_tolerance_by_more_than_its_standard_error():
     # the clean oblique test 7700/36 without the generator's soft onset: a lever arm of
     # 1.18 cm (x 0.89 +- 0.40, y 0.78 +- 0.15 cm) against a 1 cm mounting tolerance

@@ -11,6 +11,10 @@ from crash_pipeline.core.effects.base import MEASUREMENT, Effect, ParamSpec, Sig
 
 #: how exactly a sensor's mounting position is known: an offset below this is not a finding
 MOUNTING_TOLERANCE_M = 0.01
+#: on the planar baseline, tests without a lever arm read as one of up to 2.2 cm (the model's
+#: own discrepancy: the mid-side contact and the unloading the two-corner car lacks); the
+#: suites' true lever arms are 15 cm and more (docs/decisions.md)
+PLANAR_DISCREPANCY_M = 0.03
 
 
 class SensorLeverArm(Effect):
@@ -78,6 +82,10 @@ class SensorLeverArm(Effect):
             return [(f"lever arm {off * 100:.1f} cm, within the "
                      f"{MOUNTING_TOLERANCE_M * 100:.0f} cm "
                      "a sensor position is stated to: not a finding", True)]
+        if s.baseline == "planar_contact" and off < PLANAR_DISCREPANCY_M:
+            return [(f"lever arm {off * 100:.1f} cm, below the "
+                     f"{PLANAR_DISCREPANCY_M * 100:.0f} cm that the planar model's own "
+                     "discrepancy reads as: not a finding", True)]
         return []
 
     def tolerance_check(self, params: Mapping[str, float], errors: Mapping[str, float]
