@@ -68,14 +68,14 @@ SCREEN_K_FACTORS, SCREEN_C_FACTORS = (0.88, 1.0, 1.12), (0.8, 1.0, 1.2)
 
 def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, c0: float, *,
                   starts: Sequence[Mapping[str, float]] | None = None, max_nfev: int = 60,
-                  context: Sequence[str] = (), refit_screen: bool | Sequence[bool] = False,
+                  context: Sequence[str] = (), refit_screen: bool = False,
                   limits: Mapping[str, tuple[float, float]] | None = None,
                   screen_grid: bool = False) -> CandidateFit:
     """Fit the baseline element and the effects ``names`` (on top of ``context``) from
     ``starts``. ``refit_screen``: on a screened problem, each start's (k, c) first follows its
     effect values (a few evaluations) before the starts are compared: an effect that takes
     force away (a soft onset) fits worse than none at the reference (k, c) and far better
-    once they follow it; a sequence says it per start. ``limits``: narrower bounds
+    once they follow it. ``limits``: narrower bounds
     (physical units) of parameters of ``names``, by parameter name. ``screen_grid``: the
     element of a start screened with it following tries a coarse (k, c) grid first."""
     t_start = time.perf_counter()
@@ -104,10 +104,8 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
         return np.clip(q0, lo + 1e-9, hi - 1e-9)
 
     q_starts = [q_start(st) for st in start_list]
-    refit = (list(refit_screen) if isinstance(refit_screen, Sequence)
-             else [bool(refit_screen)] * len(start_list))
     nfev = 0
-    if p.screen_starts and (len(q_starts) > 1 or (screen_grid and any(refit))):
+    if p.screen_starts and (len(q_starts) > 1 or (screen_grid and refit_screen)):
         # expensive models: optimise from the best start only (one simulation per start).
         # The effect at its neutral values (the reference model) is screened too, so that a
         # fit never ends worse than the model it extends when every start is far off.
@@ -115,7 +113,7 @@ def fit_candidate(p: FitProblem, noise: Noise, names: Sequence[str], k0: float, 
         q_starts.append(q_start({**start_list[0], **own}))
         costs = []
         for i, q0 in enumerate(q_starts):
-            if i < len(start_list) and refit[i]:
+            if refit_screen and i < len(start_list):
                 def kc(x, q0=q0):
                     return fun(np.concatenate([x, q0[2:]]))
                 x0 = q0[:2]
