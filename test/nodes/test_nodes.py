@@ -43,15 +43,26 @@ def _wait_ready(h, pubs, name):
     return acks
 
 
-def _describe(h, node: str, names: list[str]):
-    """The node's ParameterDescriptors, over its ROS parameter service."""
+def _describe(h, node: str, names: list[str], *, attempts: int = 5, wait_s: float = 1.0):
+    """The node's ParameterDescriptors, over its ROS parameter service.
+
+    ``service_is_ready`` only says the request can reach the server: until the server has also
+    matched the client's reply reader, Fast DDS drops the reply (seen once in CI: no answer in
+    5 s, where one takes ~10 ms). So a request without an answer is sent again.
+    """
     from rcl_interfaces.srv import DescribeParameters
 
     client = h.node.create_client(DescribeParameters, f"{h.ns}/{node}/describe_parameters")
     h.spin_until(client.service_is_ready, what="parameter service")
-    future = client.call_async(DescribeParameters.Request(names=names))
-    h.spin_until(future.done, timeout_s=5.0, what="describe_parameters answer")
-    return future.result().descriptors
+    for _ in range(attempts):
+        future = client.call_async(DescribeParameters.Request(names=names))
+        try:
+            h.spin_until(future.done, timeout_s=wait_s, what="describe_parameters answer")
+        except AssertionError:
+            client.remove_pending_request(future)
+            continue
+        return future.result().descriptors
+    raise AssertionError(f"no describe_parameters answer from {node} in {attempts} requests")
 
 
 def _batches(n: int):
@@ -223,6 +234,8 @@ def test_diagnosis_node_diagnoses_like_analyze(harness, pole):
     kp = h.node.create_publisher(Kinematics, "kinematics", LOSSLESS)
     mp = h.node.create_publisher(ModelState, "model", LOSSLESS)
     acks = _wait_ready(h, [rp, kp, mp], "diagnosis")
+    # once before the run, so the timed request below does not wait on service discovery
+    assert _describe(h, "diagnosis", ["diagnose"])[0].read_only
     names, samples = raw_channels(pole)
     summary = kinematics_summary(kin, a.impact_speed_mps, a.contact_time_s)
     from crash_pipeline.workflow.analysis import cg_acceleration
@@ -247,7 +260,8 @@ def test_diagnosis_node_diagnoses_like_analyze(harness, pole):
     h.spin_until(lambda: any(x.node == "diagnosis" and x.seq == last for x in acks),
                  what="last batch acknowledged")
     assert not summ
-    assert _describe(h, "diagnosis", ["diagnose"])[0].read_only
+    # one request, answered within 1 s (~10 ms is usual; the diagnosis takes about 1 s)
+    assert _describe(h, "diagnosis", ["diagnose"], attempts=1, wait_s=1.0)[0].read_only
     assert not summ, "the end-of-run work blocked the node's executor"
     h.spin_until(lambda: len(summ) == 1, timeout_s=180, what="summary")
     got = json.loads(summ[0].report_json)["diagnosis"]
