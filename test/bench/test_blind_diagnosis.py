@@ -47,6 +47,10 @@ CASES = {
     # a clean test whose record starts 4 ms before contact: no rest in which an offset could
     # be told from the drag, which a -0.21 m/s^2 bias had replaced
     "clean, 4 ms before contact": ("oblique", 7100, 1, {"contact_time_s": 0.004}),
+    # a clean test whose soft onset is over half the crush (4.9 of 9 cm): with the onset
+    # bounded at 60 % of the crush and started short of a ridge in the objective, the late
+    # clock had taken its place (1.2 ms, 80 ahead)
+    "clean, long soft onset": ("oblique", 7600, 72),
     # a hardening case at 5 kHz without the soft onset: the planar model's own discrepancy
     # read as a 1.8 cm lever arm, first
     "hardening, 5 kHz, no soft onset": ("oblique", 7100, 4, {"onset_m": 0.0,
@@ -93,7 +97,7 @@ def test_no_selection_fits_worse_and_no_sensor_is_blamed_for_the_car(diagnosed, 
 @pytest.mark.parametrize("name", ["clean, no geometry stated", "clean, no geometry stated, 2",
                                   "clean with a drag, no geometry stated", "frontal clean",
                                   "clean, no soft onset, no geometry stated",
-                                  "clean, 4 ms before contact"])
+                                  "clean, 4 ms before contact", "clean, long soft onset"])
 def test_a_clean_test_selects_no_crash_phase_or_sensor_effect(diagnosed, name):
     sc, rep = diagnosed[name]
     assert sc.case["label"] == "clean"
