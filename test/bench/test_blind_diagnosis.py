@@ -51,6 +51,9 @@ CASES = {
     # bounded at 60 % of the crush and started short of a ridge in the objective, the late
     # clock had taken its place (1.2 ms, 80 ahead)
     "clean, long soft onset": ("oblique", 7600, 72),
+    # the same hardening case at 5 kHz as generated: a 2.5 ms late clock (58 over the drag)
+    # had been blamed where an undetermined hysteresis explains more (80)
+    "hardening, 5 kHz": ("oblique", 7100, 4, {"sample_rate_hz": 5_000.0, "n_samples": 16_504}),
     # a hardening case at 5 kHz without the soft onset: the planar model's own discrepancy
     # read as a 1.8 cm lever arm, first
     "hardening, 5 kHz, no soft onset": ("oblique", 7100, 4, {"onset_m": 0.0,

@@ -74,6 +74,9 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
     checks: list[str] = []
     unresolved: list[str] = []
     ok = True
+    # what fails only because the record cannot pin the parameters (not for its physics,
+    # bounds, size or a tolerance): such a fit still shows what the record can be read as
+    undetermined_only = True
     if not fit.success:
         checks.append("least_squares stopped at its evaluation limit (not fully converged)")
     sc = test_scale(data, base.k_n_per_m, base.c_ns_per_m, p.baseline)
@@ -105,11 +108,11 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                  and b.split(".", 1)[1] in presence]
         if bound:
             checks.append(f"{', '.join(bound)} at the plausibility bound: not physical")
-            ok = False
+            ok = undetermined_only = False
         if presence and not present:
             checks.append(f"{nm}: parameters at their neutral values: effect absent")
             unresolved.append(nm)
-            ok = False
+            ok = undetermined_only = False
         elif presence and not determined:
             checks.append(f"{nm}: no parameter determined (SE > distance from neutral): "
                           "not identifiable from this record")
@@ -118,11 +121,12 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
         for message, fatal in effect.physics_checks(vals, sc):
             checks.append(message)
             ok = ok and not fatal
+            undetermined_only = undetermined_only and not fatal
         errors = {k.split(".", 1)[1]: v for k, v in fit.standard_errors.items()
                   if k.startswith(nm + ".")}
         if ok and (why := effect.tolerance_check(vals, errors)) is not None:
             checks.append(why)
-            ok = False
+            ok = undetermined_only = False
         # the effect's own contribution, in noise units
         m_on, m_off = with_and_without(p, fit, nm)
         size = contribution_sigma(p, noise, m_on, m_off)
@@ -132,13 +136,13 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
             checks.append(f"{nm}: contribution only {size:.1f} sigma (effective): too small")
             if nm not in unresolved:
                 unresolved.append(nm)
-            ok = False
+            ok = undetermined_only = False
         if effect.is_sensor_effect:
             before = rest_gain(p, noise, m_on, m_off, p.t_fit < -REST_MARGIN_S)
             if before < -REST_EVIDENCE:
                 checks.append(f"{nm}: the rest before contact contradicts it (chi2_eff "
                               f"+{-before:.1f} there): a sensor error shows in the rest too")
-                ok = False
+                ok = undetermined_only = False
             # on top of a drag: the drag alone, which the effect's own fit may have bent
             m_ref = p.model60(base.k_n_per_m, base.c_ns_per_m, base.params) \
                 if effect.shows_at_rest and base.effects else None
@@ -151,7 +155,7 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                     checks.append(f"{nm}: the rest before contact does not show it (chi2_eff "
                                   f"{gain:+.1f} there against the drag alone): a drag before "
                                   "contact cancels it")
-                    ok = False
+                    ok = undetermined_only = False
             if effect.shows_at_rest:
                 free = free_of_contact(p)
                 gain = rest_gain(p, noise, m_on, m_off, free)
@@ -163,12 +167,13 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                     checks.append(f"{nm}: where the car is free of the barrier it explains "
                                   f"only {gain:.1f} of chi2_eff (needs {REST_EVIDENCE:g}): "
                                   "there, no contact force can take its place")
-                    ok = False
+                    ok = undetermined_only = False
     if base.k_n_per_m > 0.0 and not (0.05 * base.k_n_per_m < fit.k_n_per_m
                                      < 19.0 * base.k_n_per_m):
         checks.append("base stiffness at its bound")
-        ok = False
+        ok = undetermined_only = False
     fit.plausible = ok
+    fit.explains_record = ok or undetermined_only
     fit.checks = checks
     fit.unresolved = unresolved
 

@@ -79,6 +79,9 @@ class CandidateFit:
     #: effects of the fit that it cannot say are there: every parameter at neutral, none
     #: determined (SE above the distance from neutral), or a contribution below the noise
     unresolved: list[str] = field(default_factory=list)
+    #: plausible, or failing only because no parameter is determined: the record can be
+    #: read as this fit even though it cannot say by how much (a sensor is then not blamed)
+    explains_record: bool = True
     #: effects already accepted (outside the contact) that the fit carries along; ``effects``
     #: are the candidate's own, judged against the fit of ``context`` alone
     context: tuple[str, ...] = ()

@@ -59,9 +59,19 @@ def _preferred(fits: list[CandidateFit], ic_threshold: float,
 def _first_choice(singles: list[CandidateFit], ic_threshold: float,
                   joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
                   ) -> CandidateFit | None:
-    """The first effect of the selection: the preferred significant plausible single."""
-    return _preferred([f for f in singles if f.plausible], ic_threshold,
-                      lambda f: f.effects[0], joint)
+    """The first effect of the selection: the preferred significant plausible single.
+
+    A sensor effect is not blamed while vehicle physics explains the record as well, even
+    physics whose parameters the record cannot pin (``explains_record``): the car can then
+    be read into the record, and blaming the sensor for it is the worse error."""
+    top = _preferred([f for f in singles if f.plausible], ic_threshold,
+                     lambda f: f.effects[0], joint)
+    if top is None or not fx.effect(top.effects[0]).is_sensor_effect:
+        return top
+    rival = next((f for f in singles if not fx.effect(f.effects[0]).is_sensor_effect
+                  and f.explains_record and not f.plausible
+                  and f.delta_ic >= top.delta_ic - ic_threshold), None)
+    return top if rival is None else None
 
 
 @dataclass

@@ -1,0 +1,40 @@
+"""The first choice of a diagnosis between a sensor effect and vehicle physics, on fits whose
+figures are set by hand (the rules alone; their end-to-end effect is in test/bench)."""
+
+from __future__ import annotations
+
+from crash_pipeline.core.diagnosis.data import CandidateFit
+from crash_pipeline.core.diagnosis.select import _first_choice
+
+THRESHOLD = 5.0
+
+
+def _fit(name: str, delta_ic: float, *, plausible: bool = True,
+         explains_record: bool = True) -> CandidateFit:
+    return CandidateFit(effects=(name,), k_n_per_m=1e6, c_ns_per_m=1e4, params={name: {}},
+                        chi2=1.0, chi2_eff=1.0, n_params=3, delta_ic=delta_ic,
+                        plausible=plausible, explains_record=explains_record)
+
+
+def test_a_clearly_better_sensor_effect_is_chosen() -> None:
+    clock = _fit("time_offset", 58.0)
+    assert _first_choice([clock, _fit("hysteresis", 30.0)], THRESHOLD) is clock
+
+
+def test_car_physics_that_explains_as_much_keeps_the_sensor_from_blame() -> None:
+    # its parameters are not determined (not plausible), but the record reads as the car
+    hysteresis = _fit("hysteresis", 80.0, plausible=False)
+    assert _first_choice([hysteresis, _fit("time_offset", 58.0)], THRESHOLD) is None
+    # within the threshold below the sensor effect counts as well
+    hysteresis.delta_ic = 54.0
+    assert _first_choice([_fit("time_offset", 58.0), hysteresis], THRESHOLD) is None
+
+
+def test_car_physics_ruled_out_for_its_physics_does_not() -> None:
+    # at a bound, beyond the crush, too small: the record does not read as it
+    ruled_out = _fit("stiffness_hardening", 80.0, plausible=False, explains_record=False)
+    clock = _fit("time_offset", 58.0)
+    assert _first_choice([ruled_out, clock], THRESHOLD) is clock
+    # and one that explains clearly less does not either
+    weak = _fit("hysteresis", 40.0, plausible=False)
+    assert _first_choice([clock, weak], THRESHOLD) is clock
