@@ -1,7 +1,7 @@
 """The blind oblique suites written as other test houses might write them (SYNTHETIC).
 
 Run: .venv/bin/python benchmarks/bench_input_variants.py [--seeds 7100 7300 7500] [--cases 9]
-     [--variants rate_20khz ...] [--no-onset] [--workers 2]
+     [--variants rate_20khz ...] [--physics] [--no-onset] [--workers 2]
 
 Each suite case (``crash_pipeline.bench.suites.oblique_case``) is generated as it is and in
 every variant of ``crash_pipeline.bench.variants`` (sample rate 20 / 5 kHz, 4 ms before
@@ -11,7 +11,9 @@ analysed like a user's bag; the label is read only here, to score
 refused), top-1, false positives on clean cases, sensors blamed for vehicle physics (must be
 0), selections that fit worse than the baseline (must be 0), the largest exit speed and angle
 errors, and how many selections differ from the case as generated. ``--no-onset``: the cases
-without the generator's smooth force onset. Nothing is asserted.
+without the generator's smooth force onset. ``--physics``: the physics variants instead
+(``PHYSICS_VARIANTS``: speed, angle and mass past the suites' ranges; their labels are the
+cases' own). Nothing is asserted.
 """
 
 from __future__ import annotations
@@ -32,11 +34,12 @@ from bench_diagnosis_suites import _score  # noqa: E402
 from crash_pipeline.bench import suites  # noqa: E402
 from crash_pipeline.bench.export import write_synthetic_test  # noqa: E402
 from crash_pipeline.bench.generate import generate  # noqa: E402
-from crash_pipeline.bench.variants import VARIANTS  # noqa: E402
+from crash_pipeline.bench.variants import PHYSICS_VARIANTS, VARIANTS  # noqa: E402
 from crash_pipeline.errors import CrashInputError  # noqa: E402
 from crash_pipeline.workflow.analyze import analyze_test  # noqa: E402
 
 AS_GENERATED = "as_generated"
+ALL_VARIANTS = VARIANTS | PHYSICS_VARIANTS
 
 
 def _case(seed: int, index: int, no_onset: bool):
@@ -51,7 +54,7 @@ def _case(seed: int, index: int, no_onset: bool):
 def _run(job: tuple[int, int, str, bool, str]) -> dict:
     seed, index, variant, no_onset, out = job
     sc = _case(seed, index, no_onset)
-    test = generate(sc) if variant == AS_GENERATED else VARIANTS[variant](sc)
+    test = generate(sc) if variant == AS_GENERATED else ALL_VARIANTS[variant](sc)
     bag = write_synthetic_test(test, Path(out) / variant / f"{seed}_{index}")
     truth = test.truth
     row = {"case": f"{seed}/{index}", "variant": variant, "label": sc.case["label"]}
@@ -76,12 +79,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[7100, 7300, 7500])
     ap.add_argument("--cases", type=int, default=9)
-    ap.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    ap.add_argument("--variants", nargs="+", choices=list(ALL_VARIANTS))
+    ap.add_argument("--physics", action="store_true")
     ap.add_argument("--no-onset", action="store_true")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    variants = [AS_GENERATED, *args.variants]
+    chosen = args.variants or list(PHYSICS_VARIANTS if args.physics else VARIANTS)
+    variants = [AS_GENERATED, *chosen]
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [(s, i, v, args.no_onset, tmp) for s in args.seeds for i in range(args.cases)
@@ -110,10 +115,11 @@ def main(argv: list[str] | None = None) -> int:
         for r in vr:
             if "refused" in r:
                 print(f"    {r['case']} REFUSED: {r['refused']}")
-            elif r["sensor_blamed"] or r["worse"]:
+            elif r["sensor_blamed"] or r["worse"] or r["false_positive"]:
                 print(f"    {r['case']} {r['label']}: {','.join(r['selected']) or '-'}"
                       f"{' (sensor blamed)' if r['sensor_blamed'] else ''}"
-                      f"{' (fits worse)' if r['worse'] else ''}")
+                      f"{' (fits worse)' if r['worse'] else ''}"
+                      f"{' (false positive)' if r['false_positive'] else ''}")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     return 0

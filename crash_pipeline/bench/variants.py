@@ -13,6 +13,15 @@ the physics of a case and change what a recording of it looks like. Each maps a
   sensor positions, the roll and yaw rates change sign (pseudo-vector), and so does the
   impact angle. Its truth is the original's (the exit angle is measured from the barrier
   face, whichever side it is on).
+
+:data:`PHYSICS_VARIANTS` change the physics instead, past the suites' ranges (20-30 m/s,
+15-25 deg, 900-1800 kg), with the case's effect as drawn: a tool tuned inside those ranges
+must stay honest just outside them (a slow test yaws half as fast, a shallow one barely
+crushes, a heavy one crushes deeper).
+
+- ``slow_13mps``, ``fast_36mps``: the impact speed;
+- ``shallow_11deg``, ``steep_32deg``: the impact angle;
+- ``heavy_x1.6``: mass and yaw inertia (simulated and stated) 1.6 times the case's.
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ import numpy as np
 from .generate import generate
 from .scenario import Scenario, SyntheticTest
 
-__all__ = ["VARIANTS", "mirrored"]
+__all__ = ["PHYSICS_VARIANTS", "VARIANTS", "mirrored"]
 
 
 def mirrored(test: SyntheticTest) -> SyntheticTest:
@@ -61,4 +70,23 @@ VARIANTS: dict[str, Callable[[Scenario], SyntheticTest]] = {
     "long_record": lambda sc: generate(dataclasses.replace(
         sc, n_samples=int(round(6.0 * sc.sample_rate_hz)))),
     "mirrored": lambda sc: mirrored(generate(sc)),
+}
+
+
+def _heavier(sc: Scenario, factor: float) -> Scenario:
+    stated = dict(sc.stated_geometry)
+    if "yaw_inertia_kgm2" in stated:
+        stated["yaw_inertia_kgm2"] = round(stated["yaw_inertia_kgm2"] * factor, -1)
+    return dataclasses.replace(sc, mass_kg=sc.mass_kg * factor,
+                               yaw_inertia_kgm2=sc.yaw_inertia_kgm2 * factor,
+                               stated_geometry=stated)
+
+
+#: variant name -> the case with other physics, generated (module docstring)
+PHYSICS_VARIANTS: dict[str, Callable[[Scenario], SyntheticTest]] = {
+    "slow_13mps": lambda sc: generate(dataclasses.replace(sc, speed_mps=13.0)),
+    "fast_36mps": lambda sc: generate(dataclasses.replace(sc, speed_mps=36.0)),
+    "shallow_11deg": lambda sc: generate(dataclasses.replace(sc, angle_deg=11.0)),
+    "steep_32deg": lambda sc: generate(dataclasses.replace(sc, angle_deg=32.0)),
+    "heavy_x1.6": lambda sc: generate(_heavier(sc, 1.6)),
 }

@@ -59,6 +59,11 @@ CASES = {
     "hardening, 5 kHz, no soft onset": ("oblique", 7100, 4, {"onset_m": 0.0,
                                                              "sample_rate_hz": 5_000.0,
                                                              "n_samples": 16_504}),
+    # the drag case at 13 m/s, below the suites' 20-30: the car yaws half as fast, and the
+    # planar model's own discrepancy read as a 4.4 cm lever arm that moved the model by only
+    # 1.6 m/s^2; without it, a 5 ms late clock was next, where a soft onset past its bound
+    # explains more
+    "rolling resistance, 13 m/s": ("oblique", 7100, 2, {"speed_mps": 13.0}),
 }
 
 
@@ -116,6 +121,16 @@ def test_a_drag_after_the_crash_is_named_as_a_drag(diagnosed):
     assert "rolling_resistance" in rep["diagnosis"]["selected"]
     assert _crash_phase(rep) == []
     assert "corrected_kinematics" not in rep["diagnosis"]
+
+
+def test_a_slow_test_s_misfit_is_not_read_as_a_lever_arm_or_a_clock(diagnosed):
+    _, rep = diagnosed["rolling resistance, 13 m/s"]
+    d = rep["diagnosis"]
+    assert "rolling_resistance" in d["selected"]
+    assert _crash_phase(rep) == []
+    lever = next(c for c in d["effects"] if c["name"] == "sensor_lever_arm")
+    assert not lever["plausible"]
+    assert any("moves the acceleration by" in m for m in lever["checks"]), lever["checks"]
 
 
 def test_a_drag_in_a_long_record_is_not_taken_for_a_bias(diagnosed):

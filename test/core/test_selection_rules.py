@@ -22,7 +22,8 @@ def test_a_clearly_better_sensor_effect_is_chosen() -> None:
 
 
 def test_car_physics_that_explains_as_much_keeps_the_sensor_from_blame() -> None:
-    # its parameters are not determined (not plausible), but the record reads as the car
+    # its parameters not determined, or past a bound (not plausible): the record reads as
+    # the car
     hysteresis = _fit("hysteresis", 80.0, plausible=False)
     assert _first_choice([hysteresis, _fit("time_offset", 58.0)], THRESHOLD) is None
     # within the threshold below the sensor effect counts as well
@@ -31,10 +32,33 @@ def test_car_physics_that_explains_as_much_keeps_the_sensor_from_blame() -> None
 
 
 def test_car_physics_ruled_out_for_its_physics_does_not() -> None:
-    # at a bound, beyond the crush, too small: the record does not read as it
+    # absent, or below the noise: the record does not read as it
     ruled_out = _fit("stiffness_hardening", 80.0, plausible=False, explains_record=False)
     clock = _fit("time_offset", 58.0)
     assert _first_choice([ruled_out, clock], THRESHOLD) is clock
     # and one that explains clearly less does not either
     weak = _fit("hysteresis", 40.0, plausible=False)
     assert _first_choice([clock, weak], THRESHOLD) is clock
+
+
+def test_a_sensor_effect_that_fails_next_to_vehicle_physics_is_not_blamed() -> None:
+    # shallow 7500/3: a 1.72 ms late clock (61) fitted with the hysteresis (18) falls to
+    # 1.01 +- 0.37 ms, inside its 1 ms tolerance: the car goes first, not the clock
+    clock, hysteresis = _fit("time_offset", 61.0), _fit("hysteresis", 18.0)
+
+    def together(a: CandidateFit, b: CandidateFit, *, rejected: list[str]) -> CandidateFit:
+        both = _fit("both", 65.0, plausible=False)
+        both.effects, both.rejected = a.effects + b.effects, rejected
+        return both
+
+    def shrinks(a, b):
+        return together(a, b, rejected=["time_offset"])
+
+    def holds(a, b):
+        return together(a, b, rejected=[])
+
+    assert _first_choice([clock, hysteresis], THRESHOLD, together=shrinks) is hysteresis
+    assert _first_choice([clock, hysteresis], THRESHOLD, together=holds) is clock
+    # vehicle physics that is not significant is not fitted next to it
+    weak = _fit("hysteresis", 4.0)
+    assert _first_choice([clock, weak], THRESHOLD, together=shrinks) is clock

@@ -73,15 +73,15 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
     data = p.data
     checks: list[str] = []
     unresolved: list[str] = []
+    rejected: list[str] = []
     ok = True
-    # what fails only because the record cannot pin the parameters (not for its physics,
-    # bounds, size or a tolerance): such a fit still shows what the record can be read as
-    undetermined_only = True
+    absent = False
     if not fit.success:
         checks.append("least_squares stopped at its evaluation limit (not fully converged)")
     sc = test_scale(data, base.k_n_per_m, base.c_ns_per_m, p.baseline)
     for nm in fit.effects:
         effect = fx.effect(nm)
+        eff_ok = True
         presence = effect.presence
         specs = effect.specs(sc)
         vals = fit.params[nm]
@@ -108,41 +108,50 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                  and b.split(".", 1)[1] in presence]
         if bound:
             checks.append(f"{', '.join(bound)} at the plausibility bound: not physical")
-            ok = undetermined_only = False
+            eff_ok = False
         if presence and not present:
+            absent = True
             checks.append(f"{nm}: parameters at their neutral values: effect absent")
             unresolved.append(nm)
-            ok = undetermined_only = False
+            eff_ok = False
         elif presence and not determined:
             checks.append(f"{nm}: no parameter determined (SE > distance from neutral): "
                           "not identifiable from this record")
             unresolved.append(nm)
-            ok = False
+            eff_ok = False
         for message, fatal in effect.physics_checks(vals, sc):
             checks.append(message)
-            ok = ok and not fatal
-            undetermined_only = undetermined_only and not fatal
+            eff_ok = eff_ok and not fatal
         errors = {k.split(".", 1)[1]: v for k, v in fit.standard_errors.items()
                   if k.startswith(nm + ".")}
-        if ok and (why := effect.tolerance_check(vals, errors)) is not None:
+        if eff_ok and (why := effect.tolerance_check(vals, errors)) is not None:
             checks.append(why)
-            ok = undetermined_only = False
+            eff_ok = False
         # the effect's own contribution, in noise units
         m_on, m_off = with_and_without(p, fit, nm)
         size = contribution_sigma(p, noise, m_on, m_off)
         fit.effect_rms_sigma = size if len(fit.effects) == 1 else min(
             size, fit.effect_rms_sigma if math.isfinite(fit.effect_rms_sigma) else size)
+        floor = effect.min_contribution_mps2(p.baseline)
+        if floor > 0.0:
+            d = (m_on - m_off)[p.event]
+            moved = float(np.sqrt(np.mean(d * d)))
+            if moved < floor:
+                checks.append(f"{nm}: moves the acceleration by {moved:.2f} m/s^2 RMS in the "
+                              f"crash, under the {floor:g} that the model's own discrepancy "
+                              "reads as: not a finding")
+                eff_ok = False
         if size < min_effect_sigma:
             checks.append(f"{nm}: contribution only {size:.1f} sigma (effective): too small")
             if nm not in unresolved:
                 unresolved.append(nm)
-            ok = undetermined_only = False
+            eff_ok = False
         if effect.is_sensor_effect:
             before = rest_gain(p, noise, m_on, m_off, p.t_fit < -REST_MARGIN_S)
             if before < -REST_EVIDENCE:
                 checks.append(f"{nm}: the rest before contact contradicts it (chi2_eff "
                               f"+{-before:.1f} there): a sensor error shows in the rest too")
-                ok = undetermined_only = False
+                eff_ok = False
             # on top of a drag: the drag alone, which the effect's own fit may have bent
             m_ref = p.model60(base.k_n_per_m, base.c_ns_per_m, base.params) \
                 if effect.shows_at_rest and base.effects else None
@@ -155,7 +164,7 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                     checks.append(f"{nm}: the rest before contact does not show it (chi2_eff "
                                   f"{gain:+.1f} there against the drag alone): a drag before "
                                   "contact cancels it")
-                    ok = undetermined_only = False
+                    eff_ok = False
             if effect.shows_at_rest:
                 free = free_of_contact(p)
                 gain = rest_gain(p, noise, m_on, m_off, free)
@@ -167,14 +176,20 @@ def check(p: FitProblem, noise: Noise, fit: CandidateFit, base: CandidateFit,
                     checks.append(f"{nm}: where the car is free of the barrier it explains "
                                   f"only {gain:.1f} of chi2_eff (needs {REST_EVIDENCE:g}): "
                                   "there, no contact force can take its place")
-                    ok = undetermined_only = False
+                    eff_ok = False
+        if not eff_ok:
+            rejected.append(nm)
+            ok = False
     if base.k_n_per_m > 0.0 and not (0.05 * base.k_n_per_m < fit.k_n_per_m
                                      < 19.0 * base.k_n_per_m):
         checks.append("base stiffness at its bound")
-        ok = undetermined_only = False
+        ok = False
     fit.plausible = ok
-    fit.explains_record = ok or undetermined_only
+    # present and above the noise, whatever check it fails: the record can be read as this
+    # physics, so a sensor error is not the only reading (select._first_choice)
+    fit.explains_record = ok or (not absent and fit.effect_rms_sigma >= min_effect_sigma)
     fit.checks = checks
     fit.unresolved = unresolved
+    fit.rejected = rejected
 
 

@@ -79,8 +79,11 @@ class CandidateFit:
     #: effects of the fit that it cannot say are there: every parameter at neutral, none
     #: determined (SE above the distance from neutral), or a contribution below the noise
     unresolved: list[str] = field(default_factory=list)
-    #: plausible, or failing only because no parameter is determined: the record can be
-    #: read as this fit even though it cannot say by how much (a sensor is then not blamed)
+    #: effects of the fit that fail one of their own checks (the unresolved ones among them)
+    rejected: list[str] = field(default_factory=list)
+    #: plausible, or present and above the noise though failing a check (its parameters not
+    #: pinned, a bound, its own physics): the record can be read as this fit even though the
+    #: fit cannot be selected (a sensor is then not blamed first)
     explains_record: bool = True
     #: effects already accepted (outside the contact) that the fit carries along; ``effects``
     #: are the candidate's own, judged against the fit of ``context`` alone

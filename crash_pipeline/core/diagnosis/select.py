@@ -57,13 +57,17 @@ def _preferred(fits: list[CandidateFit], ic_threshold: float,
 
 
 def _first_choice(singles: list[CandidateFit], ic_threshold: float,
-                  joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
+                  joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None,
+                  together: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
                   ) -> CandidateFit | None:
     """The first effect of the selection: the preferred significant plausible single.
 
     A sensor effect is not blamed while vehicle physics explains the record as well, even
-    physics whose parameters the record cannot pin (``explains_record``): the car can then
-    be read into the record, and blaming the sensor for it is the worse error."""
+    physics whose fit fails a check (``explains_record``): the car can then be read into the
+    record, and blaming the sensor for it is the worse error. Nor is it blamed when, fitted
+    ``together`` with the best significant plausible vehicle physics, it fails its own checks
+    (a clock offset that shrinks into its tolerance): the error is then in the model's car,
+    not in the sensor, and that vehicle physics goes first."""
     top = _preferred([f for f in singles if f.plausible], ic_threshold,
                      lambda f: f.effects[0], joint)
     if top is None or not fx.effect(top.effects[0]).is_sensor_effect:
@@ -71,7 +75,17 @@ def _first_choice(singles: list[CandidateFit], ic_threshold: float,
     rival = next((f for f in singles if not fx.effect(f.effects[0]).is_sensor_effect
                   and f.explains_record and not f.plausible
                   and f.delta_ic >= top.delta_ic - ic_threshold), None)
-    return top if rival is None else None
+    if rival is not None:
+        return None
+    # (judged on the same reference: a sensor effect judged without the drag is not refitted
+    # next to physics judged on top of it)
+    vehicle = next((f for f in singles if not fx.effect(f.effects[0]).is_sensor_effect
+                    and f.plausible and f.delta_ic > ic_threshold
+                    and f.context == top.context), None)
+    if together is not None and vehicle is not None \
+            and top.effects[0] in together(top, vehicle).rejected:
+        return vehicle
+    return top
 
 
 @dataclass
@@ -252,7 +266,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
         return combination(a.effects + b.effects, a)
 
     first = _first_choice(singles, ic_threshold,
-                          joint if p.contact_instant_continuous else None)
+                          joint if p.contact_instant_continuous else None, joint)
     if first is not None:
         if first.context != context:   # judged without the drag: the rest goes without it
             ref, context = base, ()

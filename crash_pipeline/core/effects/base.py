@@ -152,6 +152,11 @@ class Effect:
         on terms the others are not keeps to its own side (none: the specs' bounds)."""
         return {}
 
+    def min_contribution_mps2(self, baseline: str) -> float:
+        """The least RMS acceleration (m/s^2, both channels, over the event window) by which
+        the effect must move the model on ``baseline`` to be a finding (0: no floor)."""
+        return 0.0
+
     def tolerance_check(self, params: Mapping[str, float], errors: Mapping[str, float]
                         ) -> str | None:
         """Why a sensor error of ``params`` (standard errors ``errors``, by parameter name)

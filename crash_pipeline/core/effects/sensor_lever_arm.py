@@ -15,6 +15,10 @@ MOUNTING_TOLERANCE_M = 0.01
 #: own discrepancy: the mid-side contact and the unloading the two-corner car lacks); the
 #: suites' true lever arms are 15 cm and more (docs/decisions.md)
 PLANAR_DISCREPANCY_M = 0.03
+#: ... and what a lever arm reads is an acceleration: at 13 m/s, where the car yaws half as
+#: fast, the same discrepancy read as 4.4 cm, moving the model by 1.6 m/s^2 RMS; true lever
+#: arms move it by 10-37 m/s^2 (docs/decisions.md)
+PLANAR_DISCREPANCY_MPS2 = 3.0
 
 
 class SensorLeverArm(Effect):
@@ -87,6 +91,9 @@ class SensorLeverArm(Effect):
                      f"{PLANAR_DISCREPANCY_M * 100:.0f} cm that the planar model's own "
                      "discrepancy reads as: not a finding", True)]
         return []
+
+    def min_contribution_mps2(self, baseline: str) -> float:
+        return PLANAR_DISCREPANCY_MPS2 if baseline == "planar_contact" else 0.0
 
     def tolerance_check(self, params: Mapping[str, float], errors: Mapping[str, float]
                         ) -> str | None:

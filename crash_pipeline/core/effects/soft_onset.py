@@ -20,23 +20,23 @@ class SoftOnset(Effect):
     baselines = ("kelvin", "planar_contact")
 
     def specs(self, s: TestScale) -> tuple[ParamSpec, ...]:
-        # at low severity a bumper's foam is half the crush or more
-        top = min(0.2, 0.8 * s.max_crush_m)
+        # at low severity a bumper's foam can be as long as the crush the CG sees
+        top = min(0.2, 1.2 * s.max_crush_m)
         return (ParamSpec("onset_m", 0.0, top, 0.2 * top, 0.0, "m", 0.02),)
 
     def starts(self, s: TestScale, ring_hz: float) -> list[dict[str, float]]:
-        top = min(0.2, 0.8 * s.max_crush_m)
+        top = min(0.2, 1.2 * s.max_crush_m)
         # a ridge separates a short onset from a long one (which needs a stronger damper):
         # the long one is found only from a start beyond it (docs/decisions.md)
-        return [{"onset_m": 0.1 * top}, {"onset_m": 0.4 * top}, {"onset_m": 0.8 * top}]
+        return [{"onset_m": min(top, f * s.max_crush_m)} for f in (0.08, 0.32, 0.64, 0.96)]
 
     def force_terms(self, params: Mapping[str, float]) -> dict[str, float]:
         return {"onset_m": float(params["onset_m"])}
 
     def physics_checks(self, params: Mapping[str, float], s: TestScale
                        ) -> list[tuple[str, bool]]:
-        if params["onset_m"] >= 0.79 * s.max_crush_m:
-            return [("onset over most of the measured crush: not an onset", True)]
+        if params["onset_m"] >= 1.19 * s.max_crush_m:
+            return [("onset well beyond the measured crush: not an onset", True)]
         return []
 
     def describe(self, params: Mapping[str, float]) -> str:
