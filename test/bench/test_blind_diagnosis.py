@@ -64,6 +64,10 @@ CASES = {
     # 1.6 m/s^2; without it, a 5 ms late clock was next, where a soft onset past its bound
     # explains more
     "rolling resistance, 13 m/s": ("oblique", 7100, 2, {"speed_mps": 13.0}),
+    # a hardening case at 11 deg, below the suites' 15-25, whose hardening starts past the
+    # crush it reaches there: a 1.72 ms late clock, which fitted with the hysteresis falls
+    # into its 1 ms tolerance, had been blamed
+    "hardening never reached, 11 deg": ("oblique", 7500, 3, {"angle_deg": 11.0}),
 }
 
 
