@@ -23,7 +23,8 @@ is an error there.
 ``--trace``: also diagnoses each effect case's twin, the same test without its labelled effect
 (same car, sensors and noise), and takes as the effect's *trace* how much more misfit the
 diagnosis' reference (the baseline refit, on the drag when the label is not the drag) leaves on
-the case than on its twin, in effective chi2, less the IC penalty of the labelled effect's
+the case than on its twin, in effective chi2 (the reference fitted with the case's background
+physics, a drag and a soft onset, beside it), less the IC penalty of the labelled effect's
 extra parameters (``dp ln(n_eff)``). A case whose trace stays within the IC threshold, and whose
 effect the diagnosis' own fit did not find significant either, leaves nothing a selection could
 find: no extension of this baseline can name it. Printed beside top-1 as "top-1 of the
@@ -107,19 +108,23 @@ def _noise(p, k0: float, c0: float):
     return p.estimate_noise(b60, b180)
 
 
-def _trace(case, twin, label: str) -> tuple[float, bool]:
+def _trace(case, twin, label: str, background: list[str]) -> tuple[float, bool]:
     """(trace in effective chi2, detectable) of the labelled effect (module docstring). Both
     records are weighed alike, by the case's noise estimate and by the twin's (an effect that
     moves the phases moves the weights too: a rest that starts later); the larger counts. The
     effect is detectable too when the diagnosis' own fit of it was significant."""
-    from crash_pipeline.core.diagnosis.fitting import fit_candidate
+    from crash_pipeline.core.diagnosis.fitting import fit_candidate, test_scale
 
     result = case.diagnosis.result
     p, k0, c0 = _reference_problem(case, result.settings)
     q, k1, c1 = _reference_problem(twin, result.settings)
     if q.t.size != p.t.size:
         raise RuntimeError(f"{label}: the twin's fit domain differs from the case's")
-    extra = () if label == "rolling_resistance" else ("rolling_resistance",)
+    # the reference carries the case's background physics (a drag, a soft onset): the
+    # labelled effect is to be found beside it
+    extra = tuple(e for e in background if e != label and e in fx.names_for(p.baseline))
+    subsets = {tuple(e for i, e in enumerate(extra) if m >> i & 1)
+               for m in range(1 << len(extra))}
     threshold = result.settings["ic_threshold"]
     own = next((f for f in result.candidates if f.effects == (label,)), None)
     # what it was fitted on: the drag's fit, or the baseline's
@@ -131,8 +136,17 @@ def _trace(case, twin, label: str) -> tuple[float, bool]:
         p.w = q.w = 1.0 / noise.sigma_mps2
 
         def reference(prob, k, c, noise=noise) -> float:
-            return min(fit_candidate(prob, noise, names, k, c).chi2_eff
-                       for names in {(), extra})
+            # from each of the effects' own starts, as the diagnosis fits them
+            scale = test_scale(prob.data, k, c, prob.baseline)
+            best = math.inf
+            for names in subsets:
+                starts = [{}]
+                for e in names:
+                    starts = [a | b for a in starts
+                              for b in (fx.effect(e).starts(scale, math.nan) or [{}])]
+                best = min(best, fit_candidate(prob, noise, names, k, c, starts=starts,
+                                               max_nfev=60).chi2_eff)
+            return best
 
         traces.append(reference(p, k0, c0) - reference(q, k1, c1)
                       - dp * math.log(noise.n_eff))
@@ -176,7 +190,8 @@ def run_suite(name: str, cases, out: Path, trace: bool = False) -> dict:
                "wall_s": time.perf_counter() - t0, "diag_s": d["wall_time_s"]}
         if bag.name in twins:
             row["trace_chi2_eff"], row["detectable"] = _trace(
-                result, analyze_test(twins[bag.name], diagnose=False), label)
+                result, analyze_test(twins[bag.name], diagnose=False), label,
+                truth["case"].get("background", []))
         kin = d.get("corrected_kinematics") or rep["kinematics"]
         if "planar" in kin and truth.get("exit_speed_mps") is not None:
             row["exit_speed_err_rel"] = (kin["planar"]["exit_speed_mps"]

@@ -68,6 +68,10 @@ CASES = {
     # crush it reaches there: a 1.72 ms late clock, which fitted with the hysteresis falls
     # into its 1 ms tolerance, had been blamed
     "hardening never reached, 11 deg": ("oblique", 7500, 3, {"angle_deg": 11.0}),
+    # the other drag case at 13 m/s: a rate damping (significant on the drag) came first
+    # though it fitted the crash worse than the drag's fit it extends (0.451 against
+    # 0.438 g); a soft onset fits it better
+    "rolling resistance 7300/7, 13 m/s": ("oblique", 7300, 7, {"speed_mps": 13.0}),
 }
 
 
@@ -135,6 +139,18 @@ def test_a_slow_test_s_misfit_is_not_read_as_a_lever_arm_or_a_clock(diagnosed):
     lever = next(c for c in d["effects"] if c["name"] == "sensor_lever_arm")
     assert not lever["plausible"]
     assert any("moves the acceleration by" in m for m in lever["checks"]), lever["checks"]
+
+
+def test_a_first_choice_that_fits_the_crash_worse_is_passed_over(diagnosed):
+    _, rep = diagnosed["rolling resistance 7300/7, 13 m/s"]
+    d = rep["diagnosis"]
+    assert "rolling_resistance" in d["selected"]
+    assert _crash_phase(rep) == []
+    damping = next(c for c in d["effects"] if c["name"] == "rate_damping")
+    drag = next(c for c in d["effects"] if c["name"] == "rolling_resistance")
+    # it is significant and plausible: only its fit of the crash keeps it out
+    assert damping["plausible"] and damping["delta_ic"] > drag["delta_ic"] + 5.0
+    assert damping["rms_accel_cfc60_g"] > drag["rms_accel_cfc60_g"]
 
 
 def test_a_drag_in_a_long_record_is_not_taken_for_a_bias(diagnosed):

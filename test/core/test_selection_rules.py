@@ -10,10 +10,16 @@ THRESHOLD = 5.0
 
 
 def _fit(name: str, delta_ic: float, *, plausible: bool = True,
-         explains_record: bool = True) -> CandidateFit:
-    return CandidateFit(effects=(name,), k_n_per_m=1e6, c_ns_per_m=1e4, params={name: {}},
-                        chi2=1.0, chi2_eff=1.0, n_params=3, delta_ic=delta_ic,
-                        plausible=plausible, explains_record=explains_record)
+         explains_record: bool = True, rms_g: float = 1.0) -> CandidateFit:
+    f = CandidateFit(effects=(name,), k_n_per_m=1e6, c_ns_per_m=1e4, params={name: {}},
+                     chi2=1.0, chi2_eff=1.0, n_params=3, delta_ic=delta_ic,
+                     plausible=plausible, explains_record=explains_record)
+    f.rms_accel_g = rms_g
+    return f
+
+
+def _closer_than(rms_g: float):
+    return lambda f: f.rms_accel_g <= rms_g
 
 
 def test_a_clearly_better_sensor_effect_is_chosen() -> None:
@@ -62,3 +68,27 @@ def test_a_sensor_effect_that_fails_next_to_vehicle_physics_is_not_blamed() -> N
     # vehicle physics that is not significant is not fitted next to it
     weak = _fit("hysteresis", 4.0)
     assert _first_choice([clock, weak], THRESHOLD, together=shrinks) is clock
+
+
+def test_a_single_that_fits_the_crash_worse_is_not_chosen_first() -> None:
+    # oblique 7100/5: a hardening (203) fitted the event window worse than the baseline
+    # (1.13 against 0.91 g), the whole selection was withdrawn at the end
+    hardening = _fit("stiffness_hardening", 203.0, rms_g=1.13)
+    damping = _fit("rate_damping", 160.0, rms_g=0.85)
+    closer = _closer_than(0.91)
+    assert _first_choice([hardening, damping], THRESHOLD) is hardening
+    assert _first_choice([hardening, damping], THRESHOLD, closer=closer) is damping
+    assert _first_choice([hardening], THRESHOLD, closer=closer) is None
+
+
+def test_vehicle_physics_passed_over_still_keeps_the_sensor_from_blame() -> None:
+    # physics that explains as much as the clock but fits the crash worse: nothing is said,
+    # the clock is not named in its place
+    clock = _fit("time_offset", 58.0, rms_g=0.8)
+    hysteresis = _fit("hysteresis", 57.0, rms_g=1.2)
+    assert _first_choice([clock, hysteresis], THRESHOLD, closer=_closer_than(1.0)) is None
+    # and its look-alike, when it may not be chosen, leaves nothing either
+    clock.params = {"time_offset": {"offset_s": 0.002}}       # late: a soft onset looks alike
+    onset = _fit("soft_onset", 40.0, rms_g=1.2)
+    assert _first_choice([clock, onset], THRESHOLD, closer=_closer_than(1.0)) is None
+    assert _first_choice([clock, onset], THRESHOLD) is onset

@@ -30,7 +30,8 @@ from crash_pipeline.errors import CrashInputError
 
 def _preferred(fits: list[CandidateFit], ic_threshold: float,
                added: Callable[[CandidateFit], str],
-               joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
+               joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None,
+               eligible: Callable[[CandidateFit], bool] = lambda f: True
                ) -> CandidateFit | None:
     """The best significant fit of ``fits`` (plausible ones, best first), except that vehicle
     physics goes before a sensor effect that is better by less than the IC threshold. When
@@ -38,8 +39,9 @@ def _preferred(fits: list[CandidateFit], ic_threshold: float,
     two apart. A soft crush onset and a late clock look alike on one pulse; blaming the
     sensor needs significant evidence (docs/method.md, Select): the sensor effect goes first
     only when, fitted together with its look-alike (``joint``), it stays determined and the
-    look-alike does not."""
-    top = next((f for f in fits if f.delta_ic > ic_threshold), None)
+    look-alike does not. ``eligible``: what may be chosen (the rivals that keep a sensor
+    effect from going first are all of ``fits``; one that may not be chosen leaves nothing)."""
+    top = next((f for f in fits if f.delta_ic > ic_threshold and eligible(f)), None)
     if top is None or not fx.effect(added(top)).is_sensor_effect:
         return top
     alikes = fx.effect(added(top)).look_alikes(top.params[added(top)])
@@ -49,16 +51,17 @@ def _preferred(fits: list[CandidateFit], ic_threshold: float,
             both = joint(top, alike)
             if added(alike) in both.unresolved and added(top) not in both.unresolved:
                 return top
-        return alike
+        return alike if eligible(alike) else None
     physical = next((f for f in fits if not fx.effect(added(f)).is_sensor_effect), None)
     if physical is not None and physical.delta_ic >= top.delta_ic - ic_threshold:
-        return physical if physical.delta_ic > ic_threshold else None
+        return physical if physical.delta_ic > ic_threshold and eligible(physical) else None
     return top
 
 
 def _first_choice(singles: list[CandidateFit], ic_threshold: float,
                   joint: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None,
-                  together: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None
+                  together: Callable[[CandidateFit, CandidateFit], CandidateFit] | None = None,
+                  closer: Callable[[CandidateFit], bool] = lambda f: True
                   ) -> CandidateFit | None:
     """The first effect of the selection: the preferred significant plausible single.
 
@@ -67,9 +70,11 @@ def _first_choice(singles: list[CandidateFit], ic_threshold: float,
     record, and blaming the sensor for it is the worse error. Nor is it blamed when, fitted
     ``together`` with the best significant plausible vehicle physics, it fails its own checks
     (a clock offset that shrinks into its tolerance): the error is then in the model's car,
-    not in the sensor, and that vehicle physics goes first."""
+    not in the sensor, and that vehicle physics goes first. Only a single that fits the event
+    no worse than the model it extends (``closer``) is chosen, as for every later addition: a
+    gain in the rest phases cannot pay for a worse crash."""
     top = _preferred([f for f in singles if f.plausible], ic_threshold,
-                     lambda f: f.effects[0], joint)
+                     lambda f: f.effects[0], joint, closer)
     if top is None or not fx.effect(top.effects[0]).is_sensor_effect:
         return top
     rival = next((f for f in singles if not fx.effect(f.effects[0]).is_sensor_effect
@@ -81,7 +86,7 @@ def _first_choice(singles: list[CandidateFit], ic_threshold: float,
     # next to physics judged on top of it)
     vehicle = next((f for f in singles if not fx.effect(f.effects[0]).is_sensor_effect
                     and f.plausible and f.delta_ic > ic_threshold
-                    and f.context == top.context), None)
+                    and f.context == top.context and closer(f)), None)
     if together is not None and vehicle is not None \
             and top.effects[0] in together(top, vehicle).rejected:
         return vehicle
@@ -265,8 +270,23 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     def joint(a: CandidateFit, b: CandidateFit) -> CandidateFit:
         return combination(a.effects + b.effects, a)
 
-    first = _first_choice(singles, ic_threshold,
-                          joint if p.contact_instant_continuous else None, joint)
+    # the final model is compared with the baseline itself (workflow.diagnose): the first
+    # choice is one that fits the event no worse than it, nor than the refit it extends;
+    # failing any, one no worse than that refit (later additions may still bring it below)
+    baseline_rms_g = event_rms_g(p, b60)
+
+    def extended(f: CandidateFit) -> CandidateFit:
+        return ref if f.context == context else base
+
+    def closer(f: CandidateFit) -> bool:
+        return f.rms_accel_g <= min(baseline_rms_g, extended(f).rms_accel_g)
+
+    def closer_than_extended(f: CandidateFit) -> bool:
+        return f.rms_accel_g <= extended(f).rms_accel_g
+
+    judge = joint if p.contact_instant_continuous else None
+    first = (_first_choice(singles, ic_threshold, judge, joint, closer)
+             or _first_choice(singles, ic_threshold, judge, joint, closer_than_extended))
     if first is not None:
         if first.context != context:   # judged without the drag: the rest goes without it
             ref, context = base, ()
