@@ -3,6 +3,7 @@ RK4 nodes, exact free motion after separation."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,6 +40,16 @@ def hermite(t: np.ndarray, tn: np.ndarray, y: np.ndarray, dy: np.ndarray) -> np.
 def free_oscillator(tau: np.ndarray, q0: float, qd0: float, k: float, c: float, m: float
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q, q', q'' of m q'' + c q' + k q = 0 from (q0, qd0) at tau = 0 (exact)."""
+    if c * c < 4.0 * k * m * (1.0 - 1e-9):
+        # underdamped (the engine mounts always are): the real closed form, a third of the
+        # eigen-decomposition's cost in an objective that runs it hundreds of times
+        wn2, sig = k / m, 0.5 * c / m
+        wd = math.sqrt(wn2 - sig * sig)
+        decay = np.exp(-sig * tau)
+        co, si = np.cos(wd * tau), np.sin(wd * tau)
+        q = decay * (q0 * co + (qd0 + sig * q0) / wd * si)
+        qd = decay * (qd0 * co - (sig * qd0 + wn2 * q0) / wd * si)
+        return q, qd, -(k * q + c * qd) / m
     A = np.array([[0.0, 1.0], [-k / m, -c / m]])
     lam, V = np.linalg.eig(A)
     if abs(lam[0] - lam[1]) < 1e-9 * max(1.0, abs(lam[0])):   # critical: perturb (harmless)
