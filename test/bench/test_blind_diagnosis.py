@@ -72,6 +72,9 @@ CASES = {
     # though it fitted the crash worse than the drag's fit it extends (0.451 against
     # 0.438 g); a soft onset fits it better
     "rolling resistance 7300/7, 13 m/s": ("oblique", 7300, 7, {"speed_mps": 13.0}),
+    # a hysteresis case whose every significant extension (a hardening of Delta IC 203 first)
+    # fits the crash worse than the baseline: the report had said nothing paid for itself
+    "hysteresis, extensions fit the crash worse": ("oblique", 7100, 5),
 }
 
 
@@ -151,6 +154,19 @@ def test_a_first_choice_that_fits_the_crash_worse_is_passed_over(diagnosed):
     # it is significant and plausible: only its fit of the crash keeps it out
     assert damping["plausible"] and damping["delta_ic"] > drag["delta_ic"] + 5.0
     assert damping["rms_accel_cfc60_g"] > drag["rms_accel_cfc60_g"]
+
+
+def test_what_fits_the_crash_worse_is_not_chosen_and_the_report_says_why(diagnosed):
+    _, rep = diagnosed["hysteresis, extensions fit the crash worse"]
+    d = rep["diagnosis"]
+    assert d["selected"] == [] and d["after"] == d["before"]
+    best = d["effects"][0]
+    assert best["plausible"] and best["delta_ic"] > d["settings"]["ic_threshold"]
+    assert best["rms_accel_cfc60_g"] > d["before"]["rmse_accel_g"]
+    assert any(m.endswith("not chosen first") for m in best["checks"]), best["checks"]
+    assert f"{best['name']} scores" in d["explanation"]
+    assert "worse than the baseline" in d["explanation"]
+    assert "pays for its parameters" not in d["explanation"]
 
 
 def test_a_drag_in_a_long_record_is_not_taken_for_a_bias(diagnosed):

@@ -85,6 +85,9 @@ class CandidateFit:
     #: pinned, a bound, its own physics): the record can be read as this fit even though the
     #: fit cannot be selected (a sensor is then not blamed first)
     explains_record: bool = True
+    #: significant and plausible, but not chosen first: it fits the event window worse than
+    #: the baseline or the fit it extends (its gain lies in the rest phases)
+    fits_crash_worse: bool = False
     #: effects already accepted (outside the contact) that the fit carries along; ``effects``
     #: are the candidate's own, judged against the fit of ``context`` alone
     context: tuple[str, ...] = ()

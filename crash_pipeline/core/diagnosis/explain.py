@@ -96,6 +96,11 @@ def explain(res: DiagnosisResult, before: Mapping[str, float], after: Mapping[st
                          "physics explains nearly as much without reaching significance "
                          "itself: the record cannot tell a sensor fault from the car here, so "
                          "neither is named. The baseline is kept.")
+        elif best is not None and best.fits_crash_worse:
+            parts.append(f"{best.name} scores Delta IC = {best.delta_ic:.1f}, but it fits the "
+                         "crash (the event window) worse than the baseline: its gain lies in "
+                         "the rest phases, which cannot pay for a worse crash. Nothing else is "
+                         "chosen; the baseline is kept.")
         elif best is not None:
             parts.append(f"No catalogue effect pays for its parameters: the best, {best.name}, "
                          f"scores Delta IC = {best.delta_ic:.1f} "

@@ -287,6 +287,13 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     judge = joint if p.contact_instant_continuous else None
     first = (_first_choice(singles, ic_threshold, judge, joint, closer)
              or _first_choice(singles, ic_threshold, judge, joint, closer_than_extended))
+    for f in singles:
+        if f is not first and f.plausible and f.delta_ic > ic_threshold and not closer(f):
+            f.fits_crash_worse = True
+            f.checks.append(f"fits the event window worse than the baseline or the fit it "
+                            f"extends ({f.rms_accel_g:.3f} g against "
+                            f"{min(baseline_rms_g, extended(f).rms_accel_g):.3f} g): not "
+                            "chosen first")
     if first is not None:
         if first.context != context:   # judged without the drag: the rest goes without it
             ref, context = base, ()
