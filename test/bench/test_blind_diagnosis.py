@@ -103,6 +103,11 @@ def _crash_phase(report: dict) -> list[str]:
             if e not in ("rolling_resistance", "soft_onset")]
 
 
+def _candidate(d: dict, name: str) -> dict:
+    """The single-effect fit ``name`` in a report's diagnosis section."""
+    return next(c for c in d["effects"] if c["name"] == name)
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_no_selection_fits_worse_and_no_sensor_is_blamed_for_the_car(diagnosed, name):
     sc, rep = diagnosed[name]
@@ -139,7 +144,7 @@ def test_a_slow_test_s_misfit_is_not_read_as_a_lever_arm_or_a_clock(diagnosed):
     d = rep["diagnosis"]
     assert "rolling_resistance" in d["selected"]
     assert _crash_phase(rep) == []
-    lever = next(c for c in d["effects"] if c["name"] == "sensor_lever_arm")
+    lever = _candidate(d, "sensor_lever_arm")
     assert not lever["plausible"]
     assert any("moves the acceleration by" in m for m in lever["checks"]), lever["checks"]
 
@@ -149,8 +154,8 @@ def test_a_first_choice_that_fits_the_crash_worse_is_passed_over(diagnosed):
     d = rep["diagnosis"]
     assert "rolling_resistance" in d["selected"]
     assert _crash_phase(rep) == []
-    damping = next(c for c in d["effects"] if c["name"] == "rate_damping")
-    drag = next(c for c in d["effects"] if c["name"] == "rolling_resistance")
+    damping = _candidate(d, "rate_damping")
+    drag = _candidate(d, "rolling_resistance")
     # it is significant and plausible: only its fit of the crash keeps it out
     assert damping["plausible"] and damping["delta_ic"] > drag["delta_ic"] + 5.0
     assert damping["rms_accel_cfc60_g"] > drag["rms_accel_cfc60_g"]
@@ -174,7 +179,7 @@ def test_a_drag_in_a_long_record_is_not_taken_for_a_bias(diagnosed):
     d = rep["diagnosis"]
     assert "rolling_resistance" in d["selected"]
     assert "accel_bias" not in d["selected"]
-    bias = next(c for c in d["effects"] if c["name"] == "accel_bias")
+    bias = _candidate(d, "accel_bias")
     assert any("rest before contact does not show it" in m for m in bias["checks"])
 
 

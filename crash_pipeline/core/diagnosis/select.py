@@ -278,8 +278,11 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
     def extended(f: CandidateFit) -> CandidateFit:
         return ref if f.context == context else base
 
+    def bar_g(f: CandidateFit) -> float:
+        return min(baseline_rms_g, extended(f).rms_accel_g)
+
     def closer(f: CandidateFit) -> bool:
-        return f.rms_accel_g <= min(baseline_rms_g, extended(f).rms_accel_g)
+        return f.rms_accel_g <= bar_g(f)
 
     def closer_than_extended(f: CandidateFit) -> bool:
         return f.rms_accel_g <= extended(f).rms_accel_g
@@ -292,7 +295,7 @@ def diagnose(data: DiagnosisData | PlanarDiagnosisData, k_n_per_m: float, c_ns_p
             f.fits_crash_worse = True
             f.checks.append(f"fits the event window worse than the baseline or the fit it "
                             f"extends ({f.rms_accel_g:.3f} g against "
-                            f"{min(baseline_rms_g, extended(f).rms_accel_g):.3f} g): not "
+                            f"{bar_g(f):.3f} g): not "
                             "chosen first")
     if first is not None:
         if first.context != context:   # judged without the drag: the rest goes without it
