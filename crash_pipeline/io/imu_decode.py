@@ -48,18 +48,21 @@ def decode_imu_fast(raws: list[bytes]) -> ImuArrays | None:
 
 def decode_imu_rows(buf: np.ndarray) -> ImuArrays | None:
     """:func:`decode_imu_fast` on an ``(n, size)`` uint8 array of CDR payloads."""
-    rows = _stamped_rows(buf, _IMU_DOUBLES)
+    rows = _stamped_rows(buf, _IMU_DOUBLES, fields=((_LINACC, 3), (_ANGVEL, 3), (_ANGCOV, 1)))
     if rows is None:
         return None
-    stamps, doubles = rows
-    return (stamps, doubles[:, _LINACC:_LINACC + 3].copy(),
-            doubles[:, _ANGVEL:_ANGVEL + 3].copy(), doubles[:, _ANGCOV].copy())
+    stamps, (acc, gyro, cov) = rows
+    return stamps, acc, gyro, cov[:, 0]
 
 
-def _stamped_rows(buf: np.ndarray, n_doubles: int) -> tuple[np.ndarray, np.ndarray] | None:
+def _stamped_rows(buf: np.ndarray, n_doubles: int,
+                  fields: tuple[tuple[int, int], ...] | None = None
+                  ) -> tuple[np.ndarray, np.ndarray | list[np.ndarray]] | None:
     """Stamps (ns) and the ``n_doubles`` float64 after the header of same-layout CDR
     messages ``std_msgs/Header`` + float64 fields, as an ``(n, size)`` uint8 array; None if
-    the layout is any other (big-endian, frame_ids of different lengths, other sizes)."""
+    the layout is any other (big-endian, frame_ids of different lengths, other sizes).
+    ``fields``: only these (first double, count) columns, one ``(n, count)`` array each
+    (copying only what is read)."""
     if buf.ndim != 2 or buf.shape[1] < 16:
         return None
     if not (np.all(buf[:, 0] == 0) and np.all(buf[:, 1] == 1)):  # CDR little-endian only
@@ -74,7 +77,11 @@ def _stamped_rows(buf: np.ndarray, n_doubles: int) -> tuple[np.ndarray, np.ndarr
         return None
     sec = body[:, 0:4].copy().view("<i4")[:, 0].astype(np.int64)
     nsec = body[:, 4:8].copy().view("<u4")[:, 0].astype(np.int64)
-    return sec * 1_000_000_000 + nsec, body[:, offset:].copy().view("<f8")
+    stamps = sec * 1_000_000_000 + nsec
+    if fields is None:
+        return stamps, body[:, offset:].copy().view("<f8")
+    return stamps, [body[:, offset + 8 * i:offset + 8 * (i + n)].copy().view("<f8")
+                    for i, n in fields]
 
 
 def _typestore():

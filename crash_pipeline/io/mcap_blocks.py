@@ -71,7 +71,7 @@ def _events(path: Path, chunks, wanted: dict[int, str], names: dict[int, str],
                 stream.seek(chunk.chunk_start_offset)
                 records = _decompress(stream.read(chunk.chunk_length), chunk)
                 for cid, log_times, rows in _runs(records, wanted, log_range_ns):
-                    pending[cid].append((log_times, rows))
+                    _insert(pending[cid], (log_times, rows))
             watermark = chunks[i + 1].message_start_time if i + 1 < len(chunks) else None
             for cid in wanted:
                 yield from _release(wanted[cid], pending[cid], watermark)
@@ -133,15 +133,51 @@ def _runs(buf: bytes, wanted: dict[int, str], log_range_ns
         pos += n * stride
 
 
+def _insert(pieces: list[tuple[np.ndarray, np.ndarray]],
+            piece: tuple[np.ndarray, np.ndarray]) -> None:
+    """Add ``piece`` where its first log time belongs: the pieces of a topic stay ordered by
+    their start even when a chunk that spans the record (a shared one flushed at the end)
+    came first."""
+    i = len(pieces)
+    while i > 0 and pieces[i - 1][0][0] > piece[0][0]:
+        i -= 1
+    pieces.insert(i, piece)
+
+
+def _in_order(pieces: list[tuple[np.ndarray, np.ndarray]]) -> bool:
+    """The pieces' messages are in log-time order as they stand (and none is empty)."""
+    last = None
+    for log_times, _ in pieces:
+        if not log_times.size or (last is not None and log_times[0] < last):
+            return False
+        if log_times.size > 1 and not np.all(log_times[1:] >= log_times[:-1]):
+            return False
+        last = log_times[-1]
+    return True
+
+
 def _release(topic: str, pieces: list[tuple[np.ndarray, np.ndarray]], watermark: int | None
              ) -> Iterator[tuple[str, str, object]]:
     """Messages of one topic logged before ``watermark`` (all if None), in log-time order."""
     if not pieces:
         return
+    if _in_order(pieces):
+        # a recorder's usual chunks: piece by piece, as views (no sort, no copy)
+        for i, (log_times, rows) in enumerate(pieces):
+            k = log_times.size if watermark is None else int(np.searchsorted(log_times,
+                                                                               watermark))
+            if k:
+                yield "rows", topic, rows[:k]
+            if k < log_times.size:
+                # this piece goes on past the watermark, so every later one starts past it
+                pieces[:] = [(log_times[k:], rows[k:])] + pieces[i + 1:]
+                return
+        pieces[:] = []
+        return
     log_times = np.concatenate([p[0] for p in pieces])
+    widths = {p[1].shape[1] for p in pieces}
     order = np.argsort(log_times, kind="stable")
     k = order.size if watermark is None else int(np.searchsorted(log_times[order], watermark))
-    widths = {p[1].shape[1] for p in pieces}
     if len(widths) == 1:
         rows = np.concatenate([p[1] for p in pieces])
         if k:
