@@ -20,7 +20,7 @@ all: compare ratios of one run); nothing is asserted.
 
     python benchmarks/bench_replay.py [--runs 3] [--batch 500 2000 5000] [--rate 1] [--analyze]
         [--mode multi_process composed] [--tree ../old] [--composed-executor events|single|multi]
-        [--window 8]
+        [--window 8] [--long-s 60]
 """
 
 from __future__ import annotations
@@ -123,15 +123,34 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--window", type=int, default=None,
                     help="flow control: batches in flight ahead of the recorder (default: "
                          "run_replay's)")
+    ap.add_argument("--long-s", type=float, default=None,
+                    help="replay a SYNTHETIC record of this many seconds (the pole scenario "
+                         "run on: the steady state, where start and end of the stream weigh "
+                         "little) instead of the pole sample")
     args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = POLE if args.long_s is None else _long_record(args.long_s, Path(tmp))
+        return _bench(args, bag)
 
+
+def _long_record(seconds: float, folder: Path) -> Path:
+    from crash_pipeline.bench import scenarios
+    from crash_pipeline.bench.export import write_synthetic
+
+    sc = scenarios.pole_35kmh()
+    sc.n_samples = int(seconds * sc.sample_rate_hz)
+    return write_synthetic(sc, folder / f"pole_{seconds:g}s", overwrite=True)
+
+
+def _bench(args: argparse.Namespace, bag: Path) -> int:
     from crash_pipeline import read_test
 
-    test = read_test(POLE)
+    test = read_test(bag)
     n_ch = len(test.accel_axes) * 2 + len(test.gyro_axes)
     trees: list[Path | None] = [None, *args.tree]
     label = {tree: "this" if tree is None else tree.name for tree in trees}
-    print(f"record: {test.duration_s:.3f} s, {test.n_samples} samples x {n_ch} channels; "
+    print(f"record: {bag.name}, {test.duration_s:.3f} s, {test.n_samples} samples x {n_ch} "
+          "channels; "
           f"median of {args.runs} run(s), each in a fresh process; rate {args.rate:g}; "
           f"composed executor: {args.composed_executor}")
     with tempfile.TemporaryDirectory() as tmp:
@@ -139,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             walls: dict[Path | None, list[float]] = {tree: [] for tree in trees}
             for i in range(args.runs):
                 for tree in trees:
-                    wall, _ = _fresh(COMMAND, ["analyze", str(POLE), "--out", f"{tmp}/a{i}",
+                    wall, _ = _fresh(COMMAND, ["analyze", str(bag), "--out", f"{tmp}/a{i}",
                                                "--no-plots"], tree)
                     walls[tree].append(wall)
             for tree in trees:
@@ -153,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
             for i in range(args.runs):
                 for tree in trees:
                     for mode in args.mode:
-                        spec = dict(bag=str(POLE), out=f"{tmp}/r{batch}-{mode}-{i}-"
+                        spec = dict(bag=str(bag), out=f"{tmp}/r{batch}-{mode}-{i}-"
                                     f"{len(rows[tree, mode])}-{label[tree]}",
                                     batch_size=batch, rate=args.rate,
                                     composed=mode == COMPOSED,
