@@ -38,6 +38,7 @@ __all__ = [
     "CFC_CORRIDOR_HZ",
     "CFC_DESIGN_HZ",
     "CFC_F3DB_HZ",
+    "CFCFilter",
     "CFCWarning",
     "CorridorViolation",
     "StreamingCFC",
@@ -359,6 +360,43 @@ def cfc_filter(samples: ArrayLike, sample_rate_hz: float, cfc: int, axis: int = 
         return np.empty(x.shape)
     y2 = _annex_filter_2d(x2, b, a, nadd).reshape(*lead_shape, n)
     return y2 if last else np.moveaxis(y2, -1, ax)
+
+
+class CFCFilter:
+    """:func:`cfc_filter` of one class at one sample rate, designed and checked once.
+
+    ``cfc_filter`` designs the filter and validates its input on every call, which is most
+    of the cost on a short record; a fit that filters its simulated response thousands of
+    times uses this instead. Calling it on a real 1-D record, or on (channels, N) records with
+    time on the last axis, gives the very floats ``cfc_filter`` gives; a non-finite input is
+    the same ``ValueError`` (found from the output: NaN and inf propagate through the
+    recursion).
+    """
+
+    def __init__(self, sample_rate_hz: float, cfc: int) -> None:
+        _check_rate_and_class(sample_rate_hz, cfc)
+        self.sample_rate_hz = float(sample_rate_hz)
+        self.cfc = int(cfc)
+        _check_rate_warning(self.sample_rate_hz, self.cfc, stacklevel=2)
+        self._b, self._a = cfc_coefficients(self.sample_rate_hz, self.cfc)
+        self._nadd = _n_add_points(self.sample_rate_hz, None)
+
+    def __call__(self, samples: np.ndarray) -> np.ndarray:
+        x = np.ascontiguousarray(samples, dtype=np.float64)
+        if x.ndim not in (1, 2):
+            raise ValueError(f"CFCFilter: samples must be 1-D or 2-D, got {x.ndim} dimensions")
+        n = x.shape[-1]
+        if n < MIN_SAMPLES:
+            raise ValueError(f"CFC filter needs at least {MIN_SAMPLES} samples (ISO 6487 "
+                             f"Annex A start values are 10-sample means), got {n}")
+        rows = x.reshape(-1, n)
+        if rows.shape[0] == 0:
+            return np.empty(x.shape)
+        y = _annex_filter_2d(rows, self._b, self._a, min(self._nadd, n - 1)).reshape(x.shape)
+        if not math.isfinite(float(y.sum())):
+            if not np.all(np.isfinite(x)):
+                raise ValueError("samples contain non-finite values (NaN or inf)")
+        return y
 
 
 # --------------------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ from crash_pipeline.core.cfc import (
     CFC_CORRIDOR_HZ,
     CFC_DESIGN_HZ,
     CFC_F3DB_HZ,
+    CFCFilter,
     CFCWarning,
     StreamingCFC,
     cfc_coefficients,
@@ -485,3 +486,28 @@ def test_window_samples_is_the_streaming_filter_s_own(cfc, tol):
     fs = 10_000.0
     built = StreamingCFC(fs, cfc) if tol is None else StreamingCFC(fs, cfc, decay_tolerance=tol)
     assert window_samples(fs, cfc, tol) == built.window_samples
+
+
+@pytest.mark.parametrize("fs,cfc", [(10_000.0, 60), (10_000.0, 180), (20_000.0, 1000),
+                                    (5_000.0, 60)])
+@pytest.mark.parametrize("n", [4, 11, 150, 3_001])
+def test_designed_filter_gives_cfc_filters_floats(fs, cfc, n):
+    """``CFCFilter`` (designed once, for the fits' objectives) and ``cfc_filter`` agree to the
+    bit, on one record and on rows of records."""
+    rng = np.random.default_rng(n)
+    x = np.cumsum(rng.normal(size=(3, n)), axis=1) + 5.0
+    designed = CFCFilter(fs, cfc)
+    np.testing.assert_array_equal(designed(x[0]), cfc_filter(x[0], fs, cfc))
+    np.testing.assert_array_equal(designed(x), cfc_filter(x, fs, cfc))
+    assert designed(x[0]).shape == (n,) and designed(x).shape == (3, n)
+
+
+def test_designed_filter_refuses_what_cfc_filter_refuses():
+    designed = CFCFilter(10_000.0, 60)
+    for bad in (np.array([1.0, np.nan, 2.0, 3.0, 4.0]), np.array([0.0, 1.0, np.inf, 2.0, 1.0])):
+        with pytest.raises(ValueError, match="non-finite"):
+            designed(bad)
+    with pytest.raises(ValueError, match="at least 4"):
+        designed(np.ones(3))
+    with pytest.raises(ValueError, match="unknown channel frequency class"):
+        CFCFilter(10_000.0, 100)

@@ -22,7 +22,6 @@ from types import SimpleNamespace
 import numpy as np
 
 from crash_pipeline.core import effects as fx
-from crash_pipeline.core.cfc import cfc_filter
 from crash_pipeline.core.diagnosis.data import Mismatch, Noise
 from crash_pipeline.core.diagnosis.locate import locate
 from crash_pipeline.core.diagnosis.noise import estimate_noise
@@ -233,8 +232,7 @@ class PlanarFitProblem(ProblemBase):
 
     def filtered(self, accel: np.ndarray) -> np.ndarray:
         # both channels in one call (rows filtered alike, the same floats as one by one)
-        n, cfc = self.n, self.data.comparison_cfc
-        return cfc_filter(np.reshape(accel, (2, n)), self.fs, cfc).reshape(2 * n)
+        return self.comparison_filter(np.reshape(accel, (2, self.n))).reshape(2 * self.n)
 
     # -- the steps that differ from the 1D problem ----------------------------------------------
     def _view(self, i: int) -> SimpleNamespace:

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from crash_pipeline.core import effects as fx
-from crash_pipeline.core.cfc import cfc_filter
+from crash_pipeline.core.cfc import CFCFilter
 from crash_pipeline.core.diagnosis.data import DiagnosisData
 from crash_pipeline.errors import CrashInputError
 
@@ -36,6 +36,8 @@ class ProblemBase:
         self.fs = float(data.sample_rate_hz)
         self.dec = max(1, int(round(self.fs / fit_rate_hz)))
         self.n_sims = 0
+        # designed once: the objective filters every simulated response
+        self.comparison_filter = CFCFilter(self.fs, data.comparison_cfc)
         return sel
 
     def model60(self, k: float, c: float, effects) -> np.ndarray:
@@ -92,7 +94,7 @@ class FitProblem(ProblemBase):
                                  yaw_rate_radps=self.yaw, yaw_acc_radps2=self.yaw_acc)
 
     def filtered(self, accel: np.ndarray) -> np.ndarray:
-        return cfc_filter(accel, self.fs, self.data.comparison_cfc)
+        return self.comparison_filter(accel)
 
 
 
