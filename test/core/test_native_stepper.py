@@ -114,3 +114,16 @@ def test_steps_after_separation_leave_no_trace_in_the_model():
         runs[switch] = (first, second)
     _same(runs["1"][0], runs["0"][0])
     _same(runs["1"][1], runs["0"][1])
+
+
+def test_an_extremum_at_the_end_of_a_step_survives_rounding():
+    """The compiled stepper found v crossing 0 in a step whose end the in-step solution puts
+    at +2.6e-16 m/s (seen on a 32 deg bench test): the root is that end, not an error."""
+    mdl = Kelvin1D(42902.429498249905, 15996.37857843264, 906.0)
+    h = 9.999999999998899e-05
+    slope = 0.002683832786719586 / h
+    # v(s) falls to the step's end and stays a rounding error above zero there
+    assert mdl._root_in_step(lambda s: 2.6107588313450947e-16 + slope * (h - s), h) == h
+    assert mdl._root_in_step(lambda s: -1e-17 - slope * s, h) == 0.0  # at the start
+    tau = mdl._root_in_step(lambda s: 1.0 - s / (0.4 * h), h)  # a true crossing: Brent
+    assert tau == pytest.approx(0.4 * h, rel=1e-12)

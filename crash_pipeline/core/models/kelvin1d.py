@@ -286,9 +286,15 @@ class Kelvin1D:
         return float(P[0, 0] * x + P[0, 1] * v), float(P[1, 0] * x + P[1, 1] * v)
 
     def _root_in_step(self, fun, h: float) -> float:
-        # fun(0) and fun(h) bracket the root (sign change checked by the caller)
-        if fun(h) == 0.0:
+        # the caller saw the sign change on the stepped states; the in-step solution can miss
+        # it by rounding when the root lies at an end of the step (the compiled stepper's
+        # state there is not expm's to the last bit): then that end is the root
+        f_h = fun(h)
+        if f_h == 0.0:
             return h
+        f_0 = fun(0.0)
+        if f_0 == 0.0 or (f_0 > 0.0) == (f_h > 0.0):
+            return 0.0 if abs(f_0) <= abs(f_h) else h
         return brentq(fun, 0.0, h, xtol=1e-15, rtol=4.0 * np.finfo(float).eps, maxiter=200)
 
     def simulate(self, t_s: np.ndarray, v0_mps: float) -> ModelResponse:
