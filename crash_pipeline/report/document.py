@@ -15,6 +15,7 @@ from crash_pipeline.core.frames import (
     loss_of_contact_index,
 )
 from crash_pipeline.core.kinematics import kinematics_summary
+from crash_pipeline.core.sensor_agreement import sensor_agreement
 from crash_pipeline.core.severity import severity_report
 from crash_pipeline.core.units import STANDARD_GRAVITY_MPS2 as G
 from crash_pipeline.workflow.analysis import Analysis
@@ -51,6 +52,32 @@ def planar_section(planar: PlanarKinematics, i_end: int, impact_speed_mps: float
         "exit_time_s": float(planar.t_s[i_exit] - planar.contact_time_s),
         "delta_v_y_mps": float(vy - impact_speed_mps * np.sin(np.radians(impact_angle_deg))),
     }
+
+
+def sensor_agreement_section(a: Analysis) -> dict[str, Any] | None:
+    """``kinematics.sensor_agreement``: accelerometer 1's position relative to accelerometer 2
+    as the record measures it, against the stated one (core/sensor_agreement.py); None without
+    two accelerometers with x and y, a yaw gyro, or enough rotation."""
+    test = a.test
+    if test.accel2_mps2 is None or not {"x", "y"} <= set(test.accel_axes) \
+            or "z" not in test.gyro_axes:
+        return None
+    f = a.filtered[a.config.total_vehicle_cfc]
+    got = sensor_agreement(
+        test.t_s, np.column_stack([f["accel1_x_mps2"], f["accel1_y_mps2"]]),
+        np.column_stack([f["accel2_x_mps2"], f["accel2_y_mps2"]]), f["gyro_z_radps"],
+        test.params.sensor1_position_m, test.params.sensor2_position_m, a.contact_time_s,
+        a.config.event_window_s, test.sample_rate_hz)
+    if got is None:
+        return None
+    dx, dy = got.relative_offset_m
+    verdict = ("agree with their stated positions" if got.consistent else
+               f"disagree with their stated positions by {got.offset_m * 100:.1f} cm: one of "
+               "them (or both) is not where it is stated, or not aligned with the body axes")
+    return {"relative_offset_m": [dx, dy], "standard_error_m": list(got.standard_error_m),
+            "tolerance_m": got.tolerance_m, "consistent": got.consistent,
+            "note": f"the two accelerometers {verdict} (accelerometer 1 relative to 2, "
+                    "measured from their difference and the yaw rate, no vehicle model)"}
 
 
 def severity_section(a: Analysis) -> dict[str, Any]:
@@ -120,6 +147,9 @@ def report_dict(a: Analysis) -> dict[str, Any]:
     if a.planar is not None:
         kinematics["planar"] = planar_section(a.planar, i_end, a.impact_speed_mps,
                                               p.impact_angle_deg, a.test.sample_rate_hz)
+    agreement = sensor_agreement_section(a)
+    if agreement is not None:
+        kinematics["sensor_agreement"] = agreement
     severity = severity_section(a)
     severity["en12767"] = en12767_section(a, i_end, kinematics, severity)
     unmeasured = [f"accel {ax}" for ax in "xyz" if ax not in p.accel_axes]
