@@ -22,7 +22,7 @@ __all__ = ["AGREEMENT_TOLERANCE_M", "MIN_YAW_RATE_RADPS", "SensorAgreement", "se
 
 #: relative offsets below this are not a finding: on the bench's oblique tests without a
 #: displaced sensor the estimate stays within 1.6 cm (transverse sensitivity, ringing that
-#: differs between the two mounting points), against 10-70 cm true displacements
+#: differs between the two mounting points), against 21-73 cm true displacements
 AGREEMENT_TOLERANCE_M = 0.03
 #: the rotation terms carry the information: below this peak yaw rate nothing is measured
 MIN_YAW_RATE_RADPS = 0.5
